@@ -1,0 +1,106 @@
+/*
+ * edl/sim.h — simulating a model.
+ *
+ * The assembled system is the explicit ODE  x' = f(t, x, u(t))  of every
+ * component's states; inputs u(t) are piecewise linear in time between the
+ * rows of a cycle (or held constant in step-wise co-simulation).
+ *   Variable step: CVODE BDF with SUNLinSol_KLU; the sparse Jacobian is
+ *   filled by coloured finite differences from the structural pattern
+ *   (Curtis-Powell-Reid: one RHS evaluation per colour), with CVODE's own
+ *   increment rule; integration stops at every input breakpoint.
+ *   Fixed step: linearly implicit (Rosenbrock-Euler / W) step of size H with
+ *   the same sparse Jacobian, refreshed every step, KLU numeric refactor
+ *   only; bounded cost, no allocation within a step, repeatable bit for bit.
+ * Not thread-safe: one simulation per thread; several simulations of the
+ * same model may run in parallel.
+ */
+#ifndef EDL_SIM_H
+#define EDL_SIM_H
+
+#include "edl/model.h"
+#include "edl/csv.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct edl_sim edl_sim;
+
+typedef enum {
+    EDL_INIT_STEADY = 0, /* Newton (KINSOL) on x' = 0 at the first inputs; settling run as fallback */
+    EDL_INIT_GIVEN = 1   /* states from the components / model file / edl_sim_set_state */
+} edl_init_mode;
+
+typedef struct {
+    double rtol;        /* relative tolerance (default 1e-6) */
+    double atol;        /* absolute tolerance as a fraction of each state's nominal (default 1e-6) */
+    double fixed_step;  /* > 0: fixed-step mode with this step [s] */
+    double max_step;    /* > 0: upper bound on the variable step [s] */
+    edl_init_mode init; /* default EDL_INIT_STEADY */
+} edl_sim_options;
+
+void edl_sim_options_default(edl_sim_options *o);
+
+typedef struct {
+    long steps, rhs_evals, jac_evals, lin_setups, klu_factorizations, err_test_fails,
+        nonlin_conv_fails, discards;
+    double wall_time_s, sim_time_s;
+} edl_sim_stats;
+
+/* Instantiate every component (setup + initial states).  NULL on error
+ * (logged, naming the component).  The model is borrowed. */
+edl_sim *edl_sim_create(const edl_model *m, const edl_sim_options *o, edl_log *log);
+void edl_sim_free(edl_sim *s);
+
+int edl_sim_nstates(const edl_sim *s);
+const char *edl_sim_state_name(const edl_sim *s, int i); /* "component.state" */
+int edl_sim_find_state(const edl_sim *s, const char *name);
+double *edl_sim_states(edl_sim *s);          /* current x (writable before start) */
+const double *edl_sim_nominal(const edl_sim *s);
+/* Outputs (in model-output order) at the current time and state. */
+const double *edl_sim_outputs(edl_sim *s);
+double edl_sim_time(const edl_sim *s);
+
+/* Inputs: either a cycle (columns matched by name, checked: missing
+ * column, non-increasing time — logged FILE:LINE) or values set directly
+ * (held until set again).  0 ok, -1 error. */
+int edl_sim_bind_cycle(edl_sim *s, const edl_csv *cycle);
+int edl_sim_set_input(edl_sim *s, const char *name, double value);
+double edl_sim_get_input(const edl_sim *s, int i);
+
+/* Initialise at time t0 per the options' init mode.  For EDL_INIT_STEADY a
+ * failure logs each state's scaled residual and returns -1. */
+int edl_sim_initialize(edl_sim *s, double t0);
+/* Read initial states from a CSV with columns state,value; -1 on error. */
+int edl_sim_load_states(edl_sim *s, const char *path);
+
+/* Integrate to time t (> current time).  0 ok; -1 on failure, which is
+ * logged with the time, component and state concerned; the simulation
+ * then stays at the last good time. */
+int edl_sim_advance(edl_sim *s, double t);
+
+/* Run the bound cycle from its first to its last time (or t_end > 0),
+ * writing outputs every dt_out to the writer (may be NULL); rows are
+ * written as they are produced so a failed or interrupted run keeps them.
+ * *stop_flag (may be NULL) is polled between output times: non-zero stops
+ * the run cleanly.  Returns 0, -1 (failure) or 1 (stopped). */
+typedef int (*edl_row_fn)(void *user, double t, const double *outputs, int noutputs);
+int edl_sim_run(edl_sim *s, double dt_out, double t_end, edl_row_fn row, void *user,
+                volatile int *stop_flag);
+
+/* The right-hand side and Jacobians, for tests and tools.
+ * rhs: xdot = f(t, x) at the current inputs; 0 ok, else status. */
+int edl_sim_rhs(edl_sim *s, double t, const double *x, double *xdot);
+/* Structural pattern in CSC form (column pointers n+1, row indices). */
+int edl_sim_pattern(const edl_sim *s, const int **colptr, const int **rowind);
+int edl_sim_ncolors(const edl_sim *s);
+/* Dense Jacobian (n*n, column-major) by the coloured sparse FD (colored=1)
+ * or by plain one-column-at-a-time FD (colored=0), same increments. */
+int edl_sim_jacobian_dense(edl_sim *s, double t, const double *x, int colored, double *J);
+
+void edl_sim_get_stats(const edl_sim *s, edl_sim_stats *st);
+
+#ifdef __cplusplus
+}
+#endif
+#endif
