@@ -146,18 +146,22 @@ typedef struct {
 #define EDL_STATE_POSITIVE 1u
 
 /* A scalar signal: an input the component reads or an output it computes.
- * Outputs can be aliased in the model file and connected to inputs. */
+ * Outputs can be aliased in the model file and connected to inputs.  An
+ * input left unconnected reads def (NAN allowed: "use the parameter"). */
 typedef struct {
     const char *symbol;
     const char *unit;
     const char *description;
+    double def;              /* inputs only */
 } edl_signal_desc;
 
 /* Dependency flags of a component (FMI's model structure, coarse form):
- * EDL_FEEDTHROUGH — outputs and FLOW-port flows depend on port potentials
- * and inputs (a restriction); without it they depend on the states only (a
- * volume, an inertia), which lets the host order the evaluation and break
- * every loop at the states. */
+ * EDL_FEEDTHROUGH — what outputs() writes depends on port potentials or
+ * inputs (a restriction; a node whose temperature is an input); without it,
+ * on the states only (a volume, an inertia).  The host evaluates outputs()
+ * in dependency order; a cycle of feedthrough components is evaluated in
+ * repeated passes, accepted at assembly only if a further pass changes
+ * nothing (no true algebraic loop). */
 #define EDL_FEEDTHROUGH 1u
 
 typedef struct edl_component_desc edl_component_desc;
@@ -167,7 +171,7 @@ typedef struct edl_host edl_host_t;
  * All pointers are owned by the host and valid only during the call.
  *   x      — the component's states (nstates), read-only
  *   ports  — one per descriptor port, in descriptor order
- *   u      — inputs, one per descriptor input (unconnected: descriptor default 0)
+ *   u      — inputs, one per descriptor input (unconnected: the input's def)
  *   y      — outputs, one per descriptor output; written in outputs()
  *   xdot   — derivatives, written in derivatives() only (NULL in outputs()) */
 typedef struct {
