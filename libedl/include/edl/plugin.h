@@ -8,7 +8,8 @@
  * allocation) comes through the const edl_host_t table handed to setup(),
  * which only ever grows at its end (after sqlite3ext.h).
  *
- * Evaluation follows FMI 3 model exchange: outputs() and derivatives() are
+ * Evaluation follows FMI 3 model exchange: compute_outputs() and
+ * compute_derivatives() (outputs()/derivatives() for short) are
  * pure functions of (t, x, connected inputs); state changes happen only in
  * step_completed().  Status codes are FMI's; EDL_DISCARD means "not here,
  * try a smaller step" and is returned to CVODE as a recoverable failure.
@@ -198,7 +199,8 @@ struct edl_component_desc {
     uint32_t noutputs; const edl_signal_desc *outputs;
 
     /* Lifecycle, enforced by the host:
-     *   setup -> initial_state -> { outputs, derivatives, step_completed }* -> teardown
+     *   setup -> initial_state -> { compute_outputs, compute_derivatives,
+     *                               step_completed }* -> teardown
      * teardown is called after a failed setup too.  [instance thread] */
 
     /* Read the parameters (descriptor order; REAL already range-checked by
@@ -213,10 +215,10 @@ struct edl_component_desc {
     edl_status (*initial_state)(void *self, double *x0, double *nominal);
     /* Compute the NODE potentials (non-feedthrough components), FLOW-port
      * flows and the outputs.  Pure in (t, x, inputs). */
-    edl_status (*outputs)(void *self, const edl_eval *ev);
+    edl_status (*compute_outputs)(void *self, const edl_eval *ev);
     /* Compute xdot.  Called after every component's outputs(), with the
      * summed flows available at NODE ports.  NULL if nstates == 0. */
-    edl_status (*derivatives)(void *self, const edl_eval *ev);
+    edl_status (*compute_derivatives)(void *self, const edl_eval *ev);
     /* Called once after each accepted solver step at time t with the accepted
      * states; the only place an instance may change its internal memory
      * (e.g. a dead-time buffer).  May be NULL. */
