@@ -1,0 +1,687 @@
+/*
+ * media.c — ideal-gas species data (NASA 7-coefficient polynomials) and the
+ * mixture media of edl/media.h.
+ *
+ * Species (per unit mass, R_i = R_u / M_i), NASA 7-term form as in
+ * McBride, Gordon & Reno, NASA TM-4513 (1993), and Cantera's NasaPoly2:
+ *   cp/R  = a1 + a2 T + a3 T^2 + a4 T^3 + a5 T^4
+ *   h/(RT) = a1 + a2 T/2 + a3 T^2/3 + a4 T^3/4 + a5 T^4/5 + a6/T
+ *   s/R   = a1 ln T + a2 T + a3 T^2/2 + a4 T^3/3 + a5 T^4/4 + a7   (at p0)
+ * with the low set for T <= T_mid and the high set above (Cantera's rule;
+ * outside [T_low, T_high] the polynomials are extrapolated, as Cantera does).
+ *
+ * Mixture of the main species with mass fractions Y (traces dropped, main
+ * fractions renormalised to sum 1), mole fractions x_i = (Y_i/M_i) M:
+ *   cp = sum Y_i cp_i,  h = sum Y_i h_i,  R = R_u sum Y_i/M_i,
+ *   s  = sum Y_i s_i(T) - R ln(p/p0) - R sum x_i ln x_i
+ * (Gibbs-Dalton ideal mixture; the last term is the entropy of mixing,
+ * positive, matching Cantera's entropy_mass).
+ *
+ * LINEAR_CP: each species' cp is the piecewise-linear interpolant of the
+ * NASA cp at the nodes T_k = 200 + 50 k K (k = 0..56, up to 3000 K), constant
+ * beyond the end nodes; h and s are the exact integrals of it,
+ *   h(T) = h_NASA(298.15) + int_298.15^T cp dT,
+ *   s(T) = s_NASA(298.15) + int_298.15^T cp/T dT,
+ * so that on a segment with cp = c0 + c1 (T - T_k):
+ *   h = H_k + c0 t + c1 t^2/2,  t = T - T_k,
+ * and T(h) is the positive root t = 2 d / (c0 + sqrt(c0^2 + 2 c1 d)),
+ * d = h - H_k (the cancellation-free form of the quadratic formula).
+ */
+#include "edl/media.h"
+#include "edl/csv.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* ---- constants ------------------------------------------------------------ */
+
+const double edl_main_molar_mass[EDL_NMAIN] = {
+    28.014, /* N2  */
+    31.998, /* O2  */
+    44.009, /* CO2 */
+    18.015, /* H2O */
+    39.95   /* Ar  */
+};
+
+const char *const edl_species_symbol[EDL_NSPECIES] = {
+    "N2", "O2", "CO2", "H2O", "Ar", "NOx", "soot", "HC", "CO"};
+
+#define T_REF 298.15          /* K, anchor of the LINEAR_CP h and s */
+#define LIN_T0 200.0          /* K, first grid node */
+#define LIN_DT 50.0           /* K, grid spacing */
+#define LIN_N 57              /* nodes: 200, 250, ..., 3000 K */
+#define NEWTON_RTOL 1e-12     /* relative T tolerance of the NASA7 inversion */
+#define NEWTON_MAXIT 200
+
+#define NAME_LEN 64
+
+/* ---- species data ----------------------------------------------------------- */
+
+typedef struct {
+    char name[NAME_LEN];
+    double M;                 /* kg/kmol */
+    double R;                 /* J/(kg K) = R_u / M */
+    double T_low, T_mid, T_high;
+    double lo[7], hi[7];      /* a1..a7 of the low and high sets */
+} nasa_species;
+
+struct edl_species_data {
+    int n;
+    nasa_species *sp;
+    char *path; /* for messages */
+};
+
+static const double *nasa_coef(const nasa_species *s, double T) {
+    return T <= s->T_mid ? s->lo : s->hi;
+}
+static double nasa_cp_R(const double *a, double T) {
+    return a[0] + T * (a[1] + T * (a[2] + T * (a[3] + T * a[4])));
+}
+/* h/R [K] */
+static double nasa_h_R(const double *a, double T) {
+    return a[5] + T * (a[0] + T * (a[1] / 2 + T * (a[2] / 3 + T * (a[3] / 4 + T * a[4] / 5))));
+}
+static double nasa_s_R(const double *a, double T) {
+    return a[0] * log(T) + T * (a[1] + T * (a[2] / 2 + T * (a[3] / 3 + T * a[4] / 4))) + a[6];
+}
+
+static char *dup_str(const char *s) {
+    size_t n = strlen(s) + 1;
+    char *p = malloc(n);
+    if (p) memcpy(p, s, n);
+    return p;
+}
+
+/* Read a whole file into memory (NUL-terminated). */
+static char *read_file(const char *path, size_t *len, edl_log *log) {
+    FILE *f = fopen(path, "rb");
+    char *buf = NULL;
+    size_t cap = 0, n = 0;
+    if (!f) {
+        edl_logf(log, EDL_LOG_ERROR, "%s: cannot open: %s", path, strerror(errno));
+        return NULL;
+    }
+    for (;;) {
+        size_t got;
+        if (cap - n < 4096) {
+            size_t ncap = cap ? 2 * cap : 16384;
+            char *nb = realloc(buf, ncap + 1);
+            if (!nb) {
+                edl_logf(log, EDL_LOG_ERROR, "%s: out of memory", path);
+                free(buf);
+                fclose(f);
+                return NULL;
+            }
+            buf = nb;
+            cap = ncap;
+        }
+        got = fread(buf + n, 1, cap - n, f);
+        n += got;
+        if (got == 0) break;
+    }
+    if (ferror(f)) {
+        edl_logf(log, EDL_LOG_ERROR, "%s: read error", path);
+        free(buf);
+        fclose(f);
+        return NULL;
+    }
+    fclose(f);
+    buf[n] = '\0';
+    *len = n;
+    return buf;
+}
+
+/*
+ * The core CSV reader takes numeric cells only, but nasa7.csv has the species
+ * name in its first column.  This pre-pass copies the text unchanged except
+ * that the first cell of each data row is replaced by the row's ordinal
+ * (0, 1, ...) and the name kept aside; edl_csv_parse then does all the
+ * parsing and validation, and its line numbers stay those of the file.
+ * A line is a comment when its first non-blank character is '#', blank when
+ * it holds only blanks; the first other line is the header.
+ */
+static char *split_names(const char *path, const char *text, size_t len, size_t *outlen,
+                         char (**names)[NAME_LEN], int *nnames, edl_log *log) {
+    size_t nlines = 1, i, o = 0;
+    char *out;
+    char(*nm)[NAME_LEN];
+    int header_seen = 0, nrow = 0, line = 0;
+    const char *p = text, *end = text + len;
+
+    for (i = 0; i < len; i++)
+        if (text[i] == '\n') nlines++;
+    out = malloc(len + nlines * 24 + 1);
+    nm = malloc(nlines * sizeof *nm);
+    if (!out || !nm) {
+        edl_logf(log, EDL_LOG_ERROR, "%s: out of memory", path);
+        free(out);
+        free(nm);
+        return NULL;
+    }
+    while (p < end) {
+        const char *eol = memchr(p, '\n', (size_t)(end - p));
+        const char *le = eol ? eol : end; /* line end, without '\n' */
+        const char *q = p, *c, *ns, *ne;
+        line++;
+        while (q < le && (*q == ' ' || *q == '\t')) q++;
+        if (q == le || *q == '\r' || *q == '#' || !header_seen) {
+            if (q < le && *q != '\r' && *q != '#') header_seen = 1;
+            memcpy(out + o, p, (size_t)(le - p));
+            o += (size_t)(le - p);
+        } else {
+            c = memchr(p, ',', (size_t)(le - p));
+            ns = q;
+            ne = c ? c : le;
+            while (ne > ns && (ne[-1] == ' ' || ne[-1] == '\t' || ne[-1] == '\r')) ne--;
+            if (ne - ns >= 2 && *ns == '"' && ne[-1] == '"') {
+                ns++;
+                ne--;
+            }
+            if (ne == ns) {
+                edl_logf(log, EDL_LOG_ERROR, "%s:%d: empty species name", path, line);
+                goto fail;
+            }
+            if (ne - ns >= NAME_LEN) {
+                edl_logf(log, EDL_LOG_ERROR, "%s:%d: species name longer than %d characters",
+                         path, line, NAME_LEN - 1);
+                goto fail;
+            }
+            memcpy(nm[nrow], ns, (size_t)(ne - ns));
+            nm[nrow][ne - ns] = '\0';
+            o += (size_t)sprintf(out + o, "%d", nrow);
+            nrow++;
+            if (c) {
+                memcpy(out + o, c, (size_t)(le - c));
+                o += (size_t)(le - c);
+            }
+        }
+        if (eol) out[o++] = '\n';
+        p = eol ? eol + 1 : end;
+    }
+    out[o] = '\0';
+    *outlen = o;
+    *names = nm;
+    *nnames = nrow;
+    return out;
+fail:
+    free(out);
+    free(nm);
+    return NULL;
+}
+
+edl_species_data *edl_species_data_load(const char *path, edl_log *log) {
+    static const char *const fixed[5] = {"species", "molar_mass_kg_per_kmol", "T_low", "T_mid",
+                                         "T_high"};
+    static const char *const needed = "NASA7 species data";
+    edl_species_data *d = NULL;
+    char *text = NULL, *mod = NULL;
+    char(*names)[NAME_LEN] = NULL;
+    size_t len = 0, mlen = 0;
+    int nnames = 0, col[5], clo[7], chi[7], r, j, k, nrows;
+    edl_csv *c = NULL;
+
+    if (!path) {
+        edl_logf(log, EDL_LOG_ERROR, "edl_species_data_load: no path");
+        return NULL;
+    }
+    text = read_file(path, &len, log);
+    if (!text) return NULL;
+    mod = split_names(path, text, len, &mlen, &names, &nnames, log);
+    free(text);
+    if (!mod) return NULL;
+    c = edl_csv_parse(mod, mlen, path, log);
+    free(mod);
+    if (!c) goto fail;
+
+    for (j = 0; j < 5; j++)
+        if ((col[j] = edl_csv_require(c, fixed[j], needed, log)) < 0) goto fail;
+    for (j = 0; j < 7; j++) {
+        char nlo[16], nhi[16];
+        snprintf(nlo, sizeof nlo, "a%d_low", j + 1);
+        snprintf(nhi, sizeof nhi, "a%d_high", j + 1);
+        if ((clo[j] = edl_csv_require(c, nlo, needed, log)) < 0) goto fail;
+        if ((chi[j] = edl_csv_require(c, nhi, needed, log)) < 0) goto fail;
+    }
+    nrows = edl_csv_nrows(c);
+    if (nrows <= 0) {
+        edl_logf(log, EDL_LOG_ERROR, "%s: no species rows", path);
+        goto fail;
+    }
+    d = calloc(1, sizeof *d);
+    if (!d || !(d->sp = calloc((size_t)nrows, sizeof *d->sp)) || !(d->path = dup_str(path))) {
+        edl_logf(log, EDL_LOG_ERROR, "%s: out of memory", path);
+        goto fail;
+    }
+    d->n = nrows;
+    for (r = 0; r < nrows; r++) {
+        nasa_species *s = &d->sp[r];
+        int line = edl_csv_line(c, r);
+        double ord = edl_csv_value(c, r, col[0]);
+        if (ord != (double)r || r >= nnames) {
+            /* the pre-pass and the CSV reader disagree on what a data row is */
+            edl_logf(log, EDL_LOG_ERROR, "%s:%d: cannot read the species name", path, line);
+            goto fail;
+        }
+        memcpy(s->name, names[r], NAME_LEN);
+        for (k = 0; k < r; k++)
+            if (strcmp(d->sp[k].name, s->name) == 0) {
+                edl_logf(log, EDL_LOG_ERROR, "%s:%d: species '%s' defined twice (first on line %d)",
+                         path, line, s->name, edl_csv_line(c, k));
+                goto fail;
+            }
+        s->M = edl_csv_value(c, r, col[1]);
+        s->T_low = edl_csv_value(c, r, col[2]);
+        s->T_mid = edl_csv_value(c, r, col[3]);
+        s->T_high = edl_csv_value(c, r, col[4]);
+        for (j = 0; j < 7; j++) {
+            s->lo[j] = edl_csv_value(c, r, clo[j]);
+            s->hi[j] = edl_csv_value(c, r, chi[j]);
+        }
+        if (!(s->M > 0)) {
+            edl_logf(log, EDL_LOG_ERROR, "%s:%d: species '%s': molar mass %g must be > 0", path,
+                     line, s->name, s->M);
+            goto fail;
+        }
+        if (!(s->T_low > 0 && s->T_low < s->T_mid && s->T_mid < s->T_high)) {
+            edl_logf(log, EDL_LOG_ERROR,
+                     "%s:%d: species '%s': need 0 < T_low < T_mid < T_high (got %g, %g, %g)",
+                     path, line, s->name, s->T_low, s->T_mid, s->T_high);
+            goto fail;
+        }
+        s->R = EDL_R_UNIVERSAL / s->M;
+    }
+    edl_csv_free(c);
+    free(names);
+    return d;
+fail:
+    edl_csv_free(c);
+    free(names);
+    edl_species_data_free(d);
+    return NULL;
+}
+
+void edl_species_data_free(edl_species_data *d) {
+    if (!d) return;
+    free(d->sp);
+    free(d->path);
+    free(d);
+}
+
+int edl_species_index(const edl_species_data *d, const char *name) {
+    int i;
+    if (!d || !name) return -1;
+    for (i = 0; i < d->n; i++)
+        if (strcmp(d->sp[i].name, name) == 0) return i;
+    return -1;
+}
+
+int edl_species_count(const edl_species_data *d) { return d ? d->n : 0; }
+
+static const nasa_species *species_at(const edl_species_data *d, int i) {
+    return (d && i >= 0 && i < d->n) ? &d->sp[i] : NULL;
+}
+
+const char *edl_species_name(const edl_species_data *d, int i) {
+    const nasa_species *s = species_at(d, i);
+    return s ? s->name : NULL;
+}
+
+double edl_species_molar_mass(const edl_species_data *d, int i) {
+    const nasa_species *s = species_at(d, i);
+    return s ? s->M : NAN;
+}
+
+double edl_species_cp(const edl_species_data *d, int i, double T) {
+    const nasa_species *s = species_at(d, i);
+    return s ? s->R * nasa_cp_R(nasa_coef(s, T), T) : NAN;
+}
+
+double edl_species_h(const edl_species_data *d, int i, double T) {
+    const nasa_species *s = species_at(d, i);
+    return s ? s->R * nasa_h_R(nasa_coef(s, T), T) : NAN;
+}
+
+double edl_species_s(const edl_species_data *d, int i, double T) {
+    const nasa_species *s = species_at(d, i);
+    return s ? s->R * nasa_s_R(nasa_coef(s, T), T) : NAN;
+}
+
+/* ---- media ----------------------------------------------------------------------- */
+
+struct edl_medium {
+    edl_medium_kind kind;
+    nasa_species sp[EDL_NMAIN]; /* copies, in EDL species order */
+    double inv_M[EDL_NMAIN];     /* 1/M_i */
+    double tmid[EDL_NMAIN];      /* distinct T_mid values, ascending */
+    int ntmid;
+    /* LINEAR_CP tables (per unit mass) at the grid nodes; sl = cp slope of
+     * the segment starting at the node */
+    double cp[EDL_NMAIN][LIN_N], sl[EDL_NMAIN][LIN_N], h[EDL_NMAIN][LIN_N], s[EDL_NMAIN][LIN_N];
+};
+
+/* Main mass fractions renormalised to sum 1 (traces dropped). */
+static void main_fractions(const double *X, double *Y) {
+    double sum = 0.0, inv;
+    int i;
+    for (i = 0; i < EDL_NMAIN; i++) sum += X[i];
+    inv = sum > 0 ? 1.0 / sum : NAN; /* no main species: properties undefined */
+    for (i = 0; i < EDL_NMAIN; i++) Y[i] = X[i] * inv;
+}
+
+static double mix_R(const edl_medium *m, const double *Y) {
+    double r = 0.0;
+    int i;
+    for (i = 0; i < EDL_NMAIN; i++) r += Y[i] * m->inv_M[i];
+    return EDL_R_UNIVERSAL * r;
+}
+
+/* NASA7 mixture h and cp (either pointer may be NULL). */
+static void nasa_mix(const edl_medium *m, const double *Y, double T, double *h, double *cp) {
+    double hs = 0.0, cs = 0.0;
+    int i;
+    for (i = 0; i < EDL_NMAIN; i++) {
+        const nasa_species *s = &m->sp[i];
+        const double *a = nasa_coef(s, T);
+        double w = Y[i] * s->R;
+        hs += w * nasa_h_R(a, T);
+        cs += w * nasa_cp_R(a, T);
+    }
+    if (h) *h = hs;
+    if (cp) *cp = cs;
+}
+
+static double nasa_mix_s(const edl_medium *m, const double *Y, double T) {
+    double ss = 0.0;
+    int i;
+    for (i = 0; i < EDL_NMAIN; i++) {
+        const nasa_species *s = &m->sp[i];
+        ss += Y[i] * s->R * nasa_s_R(nasa_coef(s, T), T);
+    }
+    return ss;
+}
+
+/* Mixture h at grid node k of the LINEAR_CP tables. */
+static double lin_node_h(const edl_medium *m, const double *Y, int k) {
+    double hs = 0.0;
+    int i;
+    for (i = 0; i < EDL_NMAIN; i++) hs += Y[i] * m->h[i][k];
+    return hs;
+}
+
+/* LINEAR_CP mixture h, cp, s(p0) at T (any output pointer may be NULL). */
+static void lin_mix(const edl_medium *m, const double *Y, double T, double *h, double *cp,
+                    double *s) {
+    double c0 = 0.0, c1 = 0.0, H = 0.0, S = 0.0, Tk, t;
+    int i, k;
+    const double Tmax = LIN_T0 + (LIN_N - 1) * LIN_DT;
+    if (T >= LIN_T0 && T < Tmax) {
+        k = (int)((T - LIN_T0) / LIN_DT);
+        if (k > LIN_N - 2) k = LIN_N - 2;
+    } else {
+        k = T < LIN_T0 ? 0 : LIN_N - 1; /* constant cp beyond the grid */
+    }
+    Tk = LIN_T0 + k * LIN_DT;
+    t = T - Tk;
+    for (i = 0; i < EDL_NMAIN; i++) {
+        c0 += Y[i] * m->cp[i][k];
+        c1 += Y[i] * m->sl[i][k]; /* zero at the last node */
+        H += Y[i] * m->h[i][k];
+        S += Y[i] * m->s[i][k];
+    }
+    if (T < LIN_T0) c1 = 0.0;
+    if (cp) *cp = c0 + c1 * t;
+    if (h) *h = H + t * (c0 + 0.5 * c1 * t);
+    if (s) *s = S + (c0 - c1 * Tk) * log(T / Tk) + c1 * t;
+}
+
+edl_medium *edl_medium_create(const edl_species_data *d, edl_medium_kind kind, edl_log *lg) {
+    edl_medium *m;
+    int i, j, k;
+    if (!d) {
+        edl_logf(lg, EDL_LOG_ERROR, "edl_medium_create: no species data");
+        return NULL;
+    }
+    if (kind != EDL_MEDIUM_NASA7 && kind != EDL_MEDIUM_LINEAR_CP) {
+        edl_logf(lg, EDL_LOG_ERROR, "%s: unknown medium kind %d", d->path, (int)kind);
+        return NULL;
+    }
+    m = calloc(1, sizeof *m);
+    if (!m) {
+        edl_logf(lg, EDL_LOG_ERROR, "%s: out of memory", d->path);
+        return NULL;
+    }
+    m->kind = kind;
+    for (i = 0; i < EDL_NMAIN; i++) {
+        int idx = edl_species_index(d, edl_species_symbol[i]);
+        if (idx < 0 && i == EDL_SP_AR) idx = edl_species_index(d, "AR"); /* Cantera's name */
+        if (idx < 0) {
+            edl_logf(lg, EDL_LOG_ERROR, "%s: species '%s' missing (needed by the gas medium)",
+                     d->path, edl_species_symbol[i]);
+            free(m);
+            return NULL;
+        }
+        m->sp[i] = d->sp[idx];
+        m->inv_M[i] = 1.0 / m->sp[i].M;
+    }
+    /* Distinct T_mid values, ascending: h(T) jumps slightly at each of them
+     * (the two NASA sets do not join exactly), see edl_medium_T_from_h. */
+    for (i = 0; i < EDL_NMAIN; i++) {
+        double t = m->sp[i].T_mid;
+        for (j = 0; j < m->ntmid && m->tmid[j] < t; j++) {}
+        if (j < m->ntmid && m->tmid[j] == t) continue;
+        memmove(&m->tmid[j + 1], &m->tmid[j], (size_t)(m->ntmid - j) * sizeof m->tmid[0]);
+        m->tmid[j] = t;
+        m->ntmid++;
+    }
+    /* LINEAR_CP tables. */
+    for (i = 0; i < EDL_NMAIN; i++) {
+        const nasa_species *s = &m->sp[i];
+        int kr = (int)((T_REF - LIN_T0) / LIN_DT); /* segment holding 298.15 K */
+        double Tk, t;
+        for (k = 0; k < LIN_N; k++) {
+            double T = LIN_T0 + k * LIN_DT;
+            m->cp[i][k] = s->R * nasa_cp_R(nasa_coef(s, T), T);
+            if (!(m->cp[i][k] > 0)) {
+                edl_logf(lg, EDL_LOG_ERROR, "%s: species '%s': cp %g <= 0 at %g K", d->path,
+                         s->name, m->cp[i][k], T);
+                free(m);
+                return NULL;
+            }
+        }
+        for (k = 0; k < LIN_N - 1; k++) m->sl[i][k] = (m->cp[i][k + 1] - m->cp[i][k]) / LIN_DT;
+        m->sl[i][LIN_N - 1] = 0.0;
+        /* anchor: node kr from the NASA h, s at 298.15 K minus the integral
+         * of the segment's linear cp from T_k to 298.15 K */
+        Tk = LIN_T0 + kr * LIN_DT;
+        t = T_REF - Tk;
+        m->h[i][kr] = s->R * nasa_h_R(nasa_coef(s, T_REF), T_REF) -
+                      t * (m->cp[i][kr] + 0.5 * m->sl[i][kr] * t);
+        m->s[i][kr] = s->R * nasa_s_R(nasa_coef(s, T_REF), T_REF) -
+                      ((m->cp[i][kr] - m->sl[i][kr] * Tk) * log(T_REF / Tk) + m->sl[i][kr] * t);
+        for (k = kr; k < LIN_N - 1; k++) { /* upwards: trapezoid, exact for linear cp */
+            double a = LIN_T0 + k * LIN_DT, b = a + LIN_DT;
+            m->h[i][k + 1] = m->h[i][k] + 0.5 * LIN_DT * (m->cp[i][k] + m->cp[i][k + 1]);
+            m->s[i][k + 1] = m->s[i][k] + (m->cp[i][k] - m->sl[i][k] * a) * log(b / a) +
+                             m->sl[i][k] * LIN_DT;
+        }
+        for (k = kr; k > 0; k--) { /* downwards */
+            double a = LIN_T0 + (k - 1) * LIN_DT, b = a + LIN_DT;
+            m->h[i][k - 1] = m->h[i][k] - 0.5 * LIN_DT * (m->cp[i][k - 1] + m->cp[i][k]);
+            m->s[i][k - 1] = m->s[i][k] - ((m->cp[i][k - 1] - m->sl[i][k - 1] * a) * log(b / a) +
+                                           m->sl[i][k - 1] * LIN_DT);
+        }
+    }
+    return m;
+}
+
+void edl_medium_free(edl_medium *m) { free(m); }
+
+edl_medium_kind edl_medium_kind_of(const edl_medium *m) { return m->kind; }
+
+double edl_medium_R(const edl_medium *m, const double *X) {
+    double Y[EDL_NMAIN];
+    main_fractions(X, Y);
+    return mix_R(m, Y);
+}
+
+double edl_medium_cp(const edl_medium *m, double T, const double *X) {
+    double Y[EDL_NMAIN], cp;
+    main_fractions(X, Y);
+    if (m->kind == EDL_MEDIUM_LINEAR_CP) lin_mix(m, Y, T, NULL, &cp, NULL);
+    else nasa_mix(m, Y, T, NULL, &cp);
+    return cp;
+}
+
+double edl_medium_h(const edl_medium *m, double T, const double *X) {
+    double Y[EDL_NMAIN], h;
+    main_fractions(X, Y);
+    if (m->kind == EDL_MEDIUM_LINEAR_CP) lin_mix(m, Y, T, &h, NULL, NULL);
+    else nasa_mix(m, Y, T, &h, NULL);
+    return h;
+}
+
+double edl_medium_s(const edl_medium *m, double T, double p, const double *X) {
+    double Y[EDL_NMAIN], s0, R, n = 0.0, mix = 0.0;
+    int i;
+    main_fractions(X, Y);
+    if (m->kind == EDL_MEDIUM_LINEAR_CP) lin_mix(m, Y, T, NULL, NULL, &s0);
+    else s0 = nasa_mix_s(m, Y, T);
+    for (i = 0; i < EDL_NMAIN; i++) n += Y[i] * m->inv_M[i]; /* kmol/kg = 1/M */
+    R = EDL_R_UNIVERSAL * n;
+    for (i = 0; i < EDL_NMAIN; i++) {
+        double x = Y[i] * m->inv_M[i] / n; /* mole fraction */
+        if (x > 0) mix += x * log(x);
+    }
+    /* s = sum Y_i s_i(T) - R ln(p/p0) - R sum x_i ln x_i */
+    return s0 - R * log(p / EDL_P0) - R * mix;
+}
+
+void edl_medium_props(const edl_medium *m, double T, const double *X, edl_gas_props *out) {
+    double Y[EDL_NMAIN];
+    main_fractions(X, Y);
+    if (m->kind == EDL_MEDIUM_LINEAR_CP) lin_mix(m, Y, T, &out->h, &out->cp, NULL);
+    else nasa_mix(m, Y, T, &out->h, &out->cp);
+    out->R = mix_R(m, Y);
+}
+
+/* LINEAR_CP: locate the segment by the mixture h at the nodes (bisection
+ * over the nodes; h increases with T since cp > 0), then the quadratic. */
+static double lin_T_from_h(const edl_medium *m, double h, const double *Y) {
+    const double Tmax = LIN_T0 + (LIN_N - 1) * LIN_DT;
+    double H, c0 = 0.0, c1 = 0.0, d, disc;
+    int lo = 0, hi = LIN_N - 1, i;
+    H = lin_node_h(m, Y, 0);
+    if (!(h >= H)) { /* below the grid: constant cp (NaN h falls here) */
+        for (i = 0; i < EDL_NMAIN; i++) c0 += Y[i] * m->cp[i][0];
+        return LIN_T0 + (h - H) / c0;
+    }
+    H = lin_node_h(m, Y, LIN_N - 1);
+    if (h >= H) { /* above the grid: constant cp */
+        for (i = 0; i < EDL_NMAIN; i++) c0 += Y[i] * m->cp[i][LIN_N - 1];
+        return Tmax + (h - H) / c0;
+    }
+    while (hi - lo > 1) { /* invariant: h(node lo) <= h < h(node hi) */
+        int mid = (lo + hi) / 2;
+        if (lin_node_h(m, Y, mid) <= h) lo = mid;
+        else hi = mid;
+    }
+    for (i = 0; i < EDL_NMAIN; i++) {
+        c0 += Y[i] * m->cp[i][lo];
+        c1 += Y[i] * m->sl[i][lo];
+    }
+    d = h - lin_node_h(m, Y, lo);
+    /* c1/2 t^2 + c0 t - d = 0; c0^2 + 2 c1 d = cp(T)^2 >= 0 on the segment */
+    disc = c0 * c0 + 2.0 * c1 * d;
+    if (disc < 0) disc = 0;
+    return LIN_T0 + lo * LIN_DT + 2.0 * d / (c0 + sqrt(disc));
+}
+
+/*
+ * NASA7: Newton on h(T) - h = 0, safeguarded by bisection.  The two NASA sets
+ * of a species do not join exactly at T_mid, so h(T) has tiny jumps there
+ * (N2: -0.19 J/kg at 1000 K) and some h have two solutions within ~2e-4 K.
+ * Following the "T_mid uses the low set" convention, the solution is sought
+ * on the lowest piece (between consecutive T_mid) whose top reaches h, so
+ * that T_from_h(h(T_mid)) = T_mid.  Inside a piece h is smooth.
+ */
+static double nasa_T_from_h(const edl_medium *m, double h, const double *Y, double T) {
+    double lo = 0.0, hi = HUGE_VAL; /* bracket: h(lo) < h <= h(hi) */
+    int hi_known = 0, j, it;
+    for (j = 0; j < m->ntmid; j++) {
+        double hm;
+        nasa_mix(m, Y, m->tmid[j], &hm, NULL);
+        if (h <= hm) {
+            hi = m->tmid[j];
+            break;
+        }
+        lo = m->tmid[j];
+    }
+    if (!(T > lo && T <= hi)) T = hi < HUGE_VAL ? (lo > 0 ? 0.5 * (lo + hi) : hi) : 1.25 * lo;
+    for (it = 0; it < NEWTON_MAXIT; it++) {
+        double f, cp, dT, Tn;
+        nasa_mix(m, Y, T, &f, &cp);
+        f -= h;
+        if (f == 0) return T;
+        if (f > 0) {
+            hi = T;
+            hi_known = 1;
+        } else {
+            lo = T;
+        }
+        dT = -f / cp;
+        if (cp > 0 && fabs(dT) <= NEWTON_RTOL * T) return T + dT;
+        Tn = T + dT;
+        if (!(cp > 0) || !(Tn > lo && Tn < hi)) {
+            if (hi < HUGE_VAL && !hi_known && Tn >= hi) Tn = hi; /* try the piece's top */
+            else if (hi < HUGE_VAL && lo > 0) Tn = 0.5 * (lo + hi);
+            else if (hi < HUGE_VAL) Tn = 0.5 * hi;
+            else Tn = 2.0 * lo;
+            if (fabs(Tn - T) <= NEWTON_RTOL * T || hi - lo <= NEWTON_RTOL * hi) return Tn;
+        }
+        T = Tn;
+    }
+    return T;
+}
+
+double edl_medium_T_from_h(const edl_medium *m, double h, const double *X, double T_guess) {
+    double Y[EDL_NMAIN];
+    main_fractions(X, Y);
+    if (!(h == h) || !(Y[0] == Y[0])) return NAN; /* NaN h, or no main species */
+    if (m->kind == EDL_MEDIUM_LINEAR_CP) return lin_T_from_h(m, h, Y);
+    return nasa_T_from_h(m, h, Y, T_guess > 0 ? T_guess : 600.0);
+}
+
+/* ---- presets ----------------------------------------------------------------------- */
+
+void edl_mole_to_mass(const double *y, double *X) {
+    double sum = 0.0;
+    int i;
+    for (i = 0; i < EDL_NMAIN; i++) sum += y[i] * edl_main_molar_mass[i];
+    for (i = 0; i < EDL_NMAIN; i++) X[i] = sum > 0 ? y[i] * edl_main_molar_mass[i] / sum : 0.0;
+    for (i = EDL_NMAIN; i < EDL_NSPECIES; i++) X[i] = 0.0;
+}
+
+/* Dry air by mole (the composition used throughout EDL). */
+static const double air_mole[EDL_NMAIN] = {0.7808, 0.2095, 0.0004, 0.0, 0.0093};
+
+void edl_preset_air(double *X) { edl_mole_to_mass(air_mole, X); }
+
+/* Complete combustion per mol C:  CH_y + lambda (1 + y/4) O2 + air N2/Ar/CO2
+ *   -> (1 + n_CO2,air) CO2 + y/2 H2O + (lambda - 1)(1 + y/4) O2 + N2 + Ar.
+ * lambda < 1 is treated as 1 (no CO/H2 chemistry here), y < 0 as 0. */
+void edl_preset_exhaust(double lambda, double y_HC, double *X) {
+    double y = y_HC > 0 ? y_HC : 0.0;
+    double lam = lambda > 1 ? lambda : 1.0;
+    double o2_st = 1.0 + y / 4.0;                  /* O2 needed per mol C */
+    double n_air = lam * o2_st / air_mole[EDL_SP_O2]; /* mol air per mol C */
+    double n[EDL_NMAIN];
+    n[EDL_SP_N2] = air_mole[EDL_SP_N2] * n_air;
+    n[EDL_SP_O2] = (lam - 1.0) * o2_st;
+    n[EDL_SP_CO2] = 1.0 + air_mole[EDL_SP_CO2] * n_air;
+    n[EDL_SP_H2O] = y / 2.0;
+    n[EDL_SP_AR] = air_mole[EDL_SP_AR] * n_air;
+    edl_mole_to_mass(n, X);
+}
