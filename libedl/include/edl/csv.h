@@ -39,6 +39,9 @@ const double *edl_csv_col(const edl_csv *c, int col);
 double edl_csv_value(const edl_csv *c, int row, int col);
 /* Source line number (1-based) of a data row, for messages. */
 int edl_csv_line(const edl_csv *c, int row);
+/* Source line number (1-based) of the header row, for messages about header
+ * cells (e.g. the y axis values of a 2-D table). */
+int edl_csv_header_line(const edl_csv *c);
 const char *edl_csv_name(const edl_csv *c);
 /* The comment lines before the header, without the leading '#', joined by
  * '\n' ("" if none). */
