@@ -15,7 +15,7 @@ PY      := $(VENV)/bin/python
 
 # Debian packages the project needs (checked by make deps).
 APT_PKGS := build-essential pkg-config libsundials-dev libsuitesparse-dev libnlopt-dev \
-            libyaml-dev python3-venv python3-dev valgrind clang iproute2
+            libyaml-dev libjansson-dev python3-venv python3-dev valgrind clang iproute2
 PY_PKGS  := numpy pandas matplotlib python-can cantools pytest dask distributed
 
 CORE_SRC := $(wildcard libedl/src/*.c)
@@ -81,7 +81,7 @@ $(BUILD)/test-plugins/%.so: tests/plugins/%.c libedl/include/edl/plugin.h
 
 $(BUILD)/bin/%: cli/%.c $(CLI_COMMON) $(wildcard cli/*.h) $(LIBEDL)
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) -Icli -o $@ $< $(CLI_COMMON) -L$(BUILD)/lib -ledl $(RPATH) -lnlopt -lm
+	$(CC) $(CFLAGS) -Icli -o $@ $< $(CLI_COMMON) -L$(BUILD)/lib -ledl $(RPATH) -lnlopt -ljansson -lm
 
 $(BUILD)/bin/%: cli/%.py
 	@mkdir -p $(@D)

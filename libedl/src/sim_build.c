@@ -1,0 +1,443 @@
+/* sim_build.c — assembling a model into a system: instances, the state
+ * vector, port buffers, evaluation order, structural Jacobian pattern and
+ * its column colouring. */
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include "sim_impl.h"
+
+/* ---- component bitsets ---------------------------------------------------- */
+typedef struct { int words; uint64_t *b; } bitsets; /* nc sets of nc bits */
+static uint64_t *bs(bitsets *B, int i) { return B->b + (size_t)i * B->words; }
+static void bs_set(uint64_t *s, int j) { s[j >> 6] |= 1ull << (j & 63); }
+static int bs_has(const uint64_t *s, int j) { return (int)((s[j >> 6] >> (j & 63)) & 1); }
+static int bs_or(uint64_t *d, const uint64_t *s, int w) {
+    int ch = 0;
+    for (int i = 0; i < w; i++) { uint64_t v = d[i] | s[i]; ch |= v != d[i]; d[i] = v; }
+    return ch;
+}
+
+/* Edges "B reads what A's compute_outputs wrote": A owns a node B has a
+ * FLOW port on, or A's output feeds an input of B. */
+typedef struct { int *from, *to, n, cap; } edges;
+static void edge_add(edges *E, int a, int b) {
+    if (E->n == E->cap) {
+        E->cap = E->cap ? 2 * E->cap : 64;
+        E->from = realloc(E->from, (size_t)E->cap * sizeof(int));
+        E->to = realloc(E->to, (size_t)E->cap * sizeof(int));
+    }
+    E->from[E->n] = a; E->to[E->n] = b; E->n++;
+}
+
+/* Tarjan's strongly connected components over the feedthrough components. */
+typedef struct {
+    int nc, *index, *low, *onstack, *stack, sp, counter;
+    int *adjstart, *adj;
+    int *scc_of, nscc, *scc_order, nord; /* scc_order: members in reverse topological SCC order */
+    int *scc_size;
+} tarjan;
+
+static void strongconnect(tarjan *T, int v) {
+    T->index[v] = T->low[v] = T->counter++;
+    T->stack[T->sp++] = v;
+    T->onstack[v] = 1;
+    for (int k = T->adjstart[v]; k < T->adjstart[v + 1]; k++) {
+        int w = T->adj[k];
+        if (T->index[w] < 0) {
+            strongconnect(T, w);
+            if (T->low[w] < T->low[v]) T->low[v] = T->low[w];
+        } else if (T->onstack[w] && T->index[w] < T->low[v]) T->low[v] = T->index[w];
+    }
+    if (T->low[v] == T->index[v]) {
+        int id = T->nscc++, w;
+        do {
+            w = T->stack[--T->sp];
+            T->onstack[w] = 0;
+            T->scc_of[w] = id;
+            T->scc_order[T->nord++] = w;
+            T->scc_size[id]++;
+        } while (w != v);
+    }
+}
+
+static int build_order(edl_sim *s, edges *E) {
+    int nc = s->nc;
+    tarjan T = {0};
+    T.nc = nc;
+    T.index = malloc(nc * sizeof(int)); T.low = malloc(nc * sizeof(int));
+    T.onstack = calloc(nc, sizeof(int)); T.stack = malloc(nc * sizeof(int));
+    T.scc_of = malloc(nc * sizeof(int)); T.scc_order = malloc(nc * sizeof(int));
+    T.scc_size = calloc(nc, sizeof(int));
+    T.adjstart = calloc(nc + 1, sizeof(int));
+    T.adj = malloc((E->n + 1) * sizeof(int));
+    int *self_loop = calloc(nc, sizeof(int));
+    for (int k = 0; k < E->n; k++) T.adjstart[E->from[k] + 1]++;
+    for (int i = 0; i < nc; i++) T.adjstart[i + 1] += T.adjstart[i];
+    int *fill = malloc((nc + 1) * sizeof(int));
+    memcpy(fill, T.adjstart, (nc + 1) * sizeof(int));
+    for (int k = 0; k < E->n; k++) {
+        T.adj[fill[E->from[k]]++] = E->to[k];
+        if (E->from[k] == E->to[k]) self_loop[E->from[k]] = 1;
+    }
+    free(fill);
+    for (int i = 0; i < nc; i++) T.index[i] = -1;
+    /* Non-feedthrough components first: their outputs depend on states only. */
+    int k = 0;
+    s->order = malloc((nc + 1) * sizeof(int));
+    s->groups = malloc((nc + 1) * sizeof(eval_group));
+    s->ngroups = 0;
+    for (int i = 0; i < nc; i++)
+        if (!(s->inst[i].d->flags & EDL_FEEDTHROUGH)) {
+            s->order[k] = i;
+            s->groups[s->ngroups++] = (eval_group){k, 1, 1};
+            k++;
+        }
+    for (int i = 0; i < nc; i++)
+        if ((s->inst[i].d->flags & EDL_FEEDTHROUGH) && T.index[i] < 0) strongconnect(&T, i);
+    /* Tarjan emits SCCs in reverse topological order of the edge direction
+     * (a sink first); walk it backwards so sources come first. */
+    int pos = T.nord;
+    while (pos > 0) {
+        int id = T.scc_of[T.scc_order[pos - 1]], len = T.scc_size[id];
+        int start = pos - len;
+        /* members of one SCC are contiguous in scc_order */
+        for (int j = start; j < pos; j++) s->order[k + (j - start)] = T.scc_order[j];
+        int cyclic = len > 1 || self_loop[T.scc_order[start]];
+        s->groups[s->ngroups++] = (eval_group){k, len, cyclic ? len + 1 : 1};
+        k += len;
+        pos = start;
+    }
+    free(T.index); free(T.low); free(T.onstack); free(T.stack); free(T.scc_of);
+    free(T.scc_order); free(T.scc_size); free(T.adjstart); free(T.adj); free(self_loop);
+    return 0;
+}
+
+/* ---- sparsity pattern --------------------------------------------------- */
+static int build_pattern(edl_sim *s, edges *reads, edges *nodeflows) {
+    int nc = s->nc, w = (nc + 63) / 64;
+    bitsets Sout = {w, calloc((size_t)nc * w, sizeof(uint64_t))};
+    bitsets D = {w, calloc((size_t)nc * w, sizeof(uint64_t))};
+    for (int i = 0; i < nc; i++) bs_set(bs(&Sout, i), i);
+    /* Sout(C) = {C} u Sout(A) for A read by a feedthrough C, to a fixed point. */
+    for (int changed = 1; changed;) {
+        changed = 0;
+        for (int k = 0; k < reads->n; k++) {
+            int a = reads->from[k], c = reads->to[k];
+            if (s->inst[c].d->flags & EDL_FEEDTHROUGH) changed |= bs_or(bs(&Sout, c), bs(&Sout, a), w);
+        }
+    }
+    for (int i = 0; i < nc; i++) bs_or(bs(&D, i), bs(&Sout, i), w);
+    for (int k = 0; k < reads->n; k++) bs_or(bs(&D, reads->to[k]), bs(&Sout, reads->from[k]), w);
+    for (int k = 0; k < nodeflows->n; k++) /* a node owner's derivative reads its FLOW ports' flows */
+        bs_or(bs(&D, nodeflows->to[k]), bs(&Sout, nodeflows->from[k]), w);
+    /* CSC: column j (state of comp A) has rows = states of every C with A in D(C). */
+    int n = s->n;
+    s->colptr = malloc((n + 1) * sizeof(int));
+    int cap = 16 * n + 16;
+    s->rowind = malloc(cap * sizeof(int));
+    int nnz = 0;
+    for (int a = 0; a < nc; a++)
+        for (int ja = 0; ja < s->nx[a]; ja++) {
+            s->colptr[s->xoff[a] + ja] = nnz;
+            for (int c = 0; c < nc; c++) {
+                if (!s->nx[c] || !bs_has(bs(&D, c), a)) continue;
+                if (nnz + s->nx[c] > cap) { cap = 2 * (nnz + s->nx[c]); s->rowind = realloc(s->rowind, cap * sizeof(int)); }
+                for (int r = 0; r < s->nx[c]; r++) s->rowind[nnz++] = s->xoff[c] + r;
+            }
+        }
+    s->colptr[n] = nnz;
+    s->nnz = nnz;
+    free(Sout.b);
+    free(D.b);
+    return 0;
+}
+
+/* Greedy column colouring (Curtis-Powell-Reid): columns sharing no row get
+ * the same colour, so one perturbed RHS evaluation fills them all. */
+static void build_colors(edl_sim *s) {
+    int n = s->n;
+    int *rp = calloc(n + 1, sizeof(int)), *ci = malloc((s->nnz + 1) * sizeof(int));
+    for (int k = 0; k < s->nnz; k++) rp[s->rowind[k] + 1]++;
+    for (int i = 0; i < n; i++) rp[i + 1] += rp[i];
+    int *fill = malloc((n + 1) * sizeof(int));
+    memcpy(fill, rp, (n + 1) * sizeof(int));
+    for (int j = 0; j < n; j++)
+        for (int k = s->colptr[j]; k < s->colptr[j + 1]; k++) ci[fill[s->rowind[k]]++] = j;
+    s->color = malloc((n + 1) * sizeof(int));
+    int *mark = malloc((n + 1) * sizeof(int));
+    for (int j = 0; j < n; j++) { s->color[j] = -1; mark[j] = -1; }
+    s->ncolors = 0;
+    for (int j = 0; j < n; j++) {
+        for (int k = s->colptr[j]; k < s->colptr[j + 1]; k++) {
+            int r = s->rowind[k];
+            for (int q = rp[r]; q < rp[r + 1]; q++)
+                if (s->color[ci[q]] >= 0) mark[s->color[ci[q]]] = j;
+        }
+        int c = 0;
+        while (c < s->ncolors && mark[c] == j) c++;
+        s->color[j] = c;
+        if (c == s->ncolors) s->ncolors++;
+    }
+    s->color_start = calloc(s->ncolors + 1, sizeof(int));
+    s->color_cols = malloc((n + 1) * sizeof(int));
+    for (int j = 0; j < n; j++) s->color_start[s->color[j] + 1]++;
+    for (int c = 0; c < s->ncolors; c++) s->color_start[c + 1] += s->color_start[c];
+    memcpy(fill, s->color_start, (s->ncolors + 1) * sizeof(int));
+    for (int j = 0; j < n; j++) s->color_cols[fill[s->color[j]]++] = j;
+    free(rp); free(ci); free(fill); free(mark);
+}
+
+/* ---- assembly ------------------------------------------------------------- */
+static int make_instances(edl_sim *s) {
+    const edl_model *m = s->m;
+    for (int i = 0; i < s->nc; i++) {
+        const model_comp *k = &m->comps[i];
+        if (edl_instance_setup(&s->inst[i], k->d, k->name, m->file, k->line, s->log, m->medium,
+                               k->real, (const char *const *)k->str))
+            return -1;
+        s->nx[i] = (int)k->d->nstates;
+    }
+    s->n = 0;
+    for (int i = 0; i < s->nc; i++) { s->xoff[i] = s->n; s->n += s->nx[i]; }
+    int n = s->n ? s->n : 1;
+    s->x = calloc(n, sizeof(double)); s->nominal = calloc(n, sizeof(double));
+    s->xdot = calloc(n, sizeof(double)); s->tmp1 = calloc(n, sizeof(double));
+    s->tmp2 = calloc(n, sizeof(double)); s->tmp3 = calloc(n, sizeof(double));
+    s->tmp4 = calloc(n, sizeof(double));
+    s->state_names = calloc(n, sizeof(char *));
+    for (int i = 0; i < s->nc; i++) {
+        const edl_component_desc *d = s->inst[i].d;
+        for (int j = 0; j < s->nx[i]; j++) {
+            size_t len = strlen(m->comps[i].name) + strlen(d->states[j].symbol) + 2;
+            s->state_names[s->xoff[i] + j] = malloc(len);
+            snprintf(s->state_names[s->xoff[i] + j], len, "%s.%s", m->comps[i].name, d->states[j].symbol);
+            s->nominal[s->xoff[i] + j] = d->states[j].nominal;
+        }
+        if (s->nx[i]) {
+            edl_status st = d->initial_state(s->inst[i].self, s->x + s->xoff[i], s->nominal + s->xoff[i]);
+            if (st >= EDL_DISCARD) {
+                edl_logf(s->log, EDL_LOG_ERROR, "%s:%d: component '%s': initial_state failed", m->file,
+                         m->comps[i].line, m->comps[i].name);
+                return -1;
+            }
+        }
+    }
+    for (int i = 0; i < m->ninitial; i++)
+        s->x[s->xoff[m->initial[i].comp] + m->initial[i].state] = m->initial[i].value;
+    for (int i = 0; i < s->n; i++)
+        if (!(s->nominal[i] > 0) || !isfinite(s->x[i])) {
+            edl_logf(s->log, EDL_LOG_ERROR, "state '%s': initial value %g or nominal %g invalid",
+                     s->state_names[i], s->x[i], s->nominal[i]);
+            return -1;
+        }
+    return 0;
+}
+
+static int wire(edl_sim *s, edges *reads, edges *nodeflows) {
+    const edl_model *m = s->m;
+    int nports = 0, nin = 0;
+    for (int i = 0; i < s->nc; i++) { nports += (int)s->inst[i].d->nports; nin += (int)s->inst[i].d->ninputs; }
+    /* buffers: per node one state + one sum; per port one flow (own) and a
+     * dummy state for unconnected ports */
+    size_t nbuf = (size_t)(2 * m->nnodes + 2 * nports + 2);
+    s->buf = calloc(nbuf, EDL_SLOT);
+    unsigned char *b = s->buf;
+    s->ports = calloc(s->nc, sizeof *s->ports);
+    s->u = calloc(s->nc, sizeof *s->u); s->y = calloc(s->nc, sizeof *s->y);
+    s->usrc = calloc(s->nc, sizeof *s->usrc);
+    s->udef = calloc(nin + 1, sizeof(double));
+    int kdef = 0;
+    for (int i = 0; i < s->nc; i++) {
+        const edl_component_desc *d = s->inst[i].d;
+        s->ports[i] = calloc(d->nports + 1, sizeof(edl_port_io));
+        for (uint32_t p = 0; p < d->nports; p++) {
+            s->ports[i][p].state = b; b += EDL_SLOT; /* dummy until connected */
+            s->ports[i][p].flow = b; b += EDL_SLOT;
+            s->ports[i][p].connected = 0;
+        }
+        s->u[i] = calloc(d->ninputs + 1, sizeof(double));
+        s->y[i] = calloc(d->noutputs + 1, sizeof(double));
+        s->usrc[i] = calloc(d->ninputs + 1, sizeof(double *));
+        for (uint32_t j = 0; j < d->ninputs; j++) {
+            s->udef[kdef] = d->inputs[j].def;
+            s->usrc[i][j] = &s->udef[kdef++];
+        }
+    }
+    s->nodes = calloc(m->nnodes + 1, sizeof(sim_node));
+    for (int k = 0; k < m->nnodes; k++) {
+        const model_node *nd = &m->nodes[k];
+        if (nd->kind == NODE_SIGNAL) {
+            int src = nd->ends[0].comp;
+            for (int j = 1; j < nd->n; j++) {
+                s->usrc[nd->ends[j].comp][nd->ends[j].index] = &s->y[src][nd->ends[0].index];
+                edge_add(reads, src, nd->ends[j].comp);
+            }
+            continue;
+        }
+        sim_node *sn = &s->nodes[s->nnodes++];
+        sn->kind = nd->kind;
+        sn->comp = nd->ends[0].comp;
+        sn->state = b; b += EDL_SLOT;
+        sn->sum = b; b += EDL_SLOT;
+        edl_port_io *own = &s->ports[sn->comp][nd->ends[0].index];
+        own->state = sn->state;
+        own->flow = sn->sum;
+        own->connected = 1;
+        sn->nflow = nd->n - 1;
+        sn->flows = calloc(nd->n, sizeof(unsigned char *));
+        for (int j = 1; j < nd->n; j++) {
+            edl_port_io *pio = &s->ports[nd->ends[j].comp][nd->ends[j].index];
+            pio->state = sn->state;
+            pio->connected = 1;
+            sn->flows[j - 1] = pio->flow;
+            edge_add(reads, sn->comp, nd->ends[j].comp);
+            edge_add(nodeflows, nd->ends[j].comp, sn->comp);
+        }
+    }
+    s->in_val = calloc(m->ninputs + 1, sizeof(double));
+    s->in_col = malloc((m->ninputs + 1) * sizeof(int));
+    for (int i = 0; i < m->ninputs; i++) {
+        s->in_col[i] = -1;
+        s->in_val[i] = m->inputs[i].has_def ? m->inputs[i].def : NAN;
+        for (int j = 0; j < m->inputs[i].n; j++)
+            s->usrc[m->inputs[i].to[j].comp][m->inputs[i].to[j].index] = &s->in_val[i];
+    }
+    s->out_src = calloc(m->noutputs + 1, sizeof(double *));
+    s->out_val = calloc(m->noutputs + 1, sizeof(double));
+    for (int i = 0; i < m->noutputs; i++) {
+        const model_output *o = &m->outputs[i];
+        s->out_src[i] = o->kind == REF_OUTPUT ? &s->y[o->comp][o->index]
+                      : o->kind == REF_INPUT ? &s->u[o->comp][o->index]
+                                             : &s->x[s->xoff[o->comp] + o->index];
+    }
+    s->with_states = malloc((s->nc + 1) * sizeof(int));
+    s->with_step = malloc((s->nc + 1) * sizeof(int));
+    for (int i = 0; i < s->nc; i++) {
+        if (s->nx[i]) s->with_states[s->nwith_states++] = i;
+        if (s->inst[i].d->step_completed) s->with_step[s->nwith_step++] = i;
+    }
+    return 0;
+}
+
+/* A cyclic group must settle: one more pass may not change any value it
+ * writes, else the cycle is a true algebraic loop. */
+static int check_cycles(edl_sim *s) {
+    for (int g = 0; g < s->ngroups; g++) if (s->groups[g].passes > 1) goto has;
+    return 0;
+has:
+    edl__inputs_at(s, 0.0);
+    for (int i = 0; i < s->m->ninputs; i++) if (isnan(s->in_val[i])) s->in_val[i] = 0.0;
+    if (edl__rhs(s, 0.0, s->x, s->xdot) < 0) return -1;
+    for (int g = 0; g < s->ngroups; g++) {
+        eval_group *gr = &s->groups[g];
+        if (gr->passes <= 1) continue;
+        size_t total = 0;
+        for (int q = 0; q < gr->len; q++) {
+            int c = s->order[gr->start + q];
+            total += s->inst[c].d->noutputs + (size_t)s->inst[c].d->nports * (EDL_SLOT / sizeof(double)) * 2;
+        }
+        double *snap = malloc((total + 1) * sizeof(double));
+        int pass;
+        for (pass = 0; pass < 2; pass++) {
+            size_t k = 0;
+            int differ = 0;
+            for (int q = 0; q < gr->len; q++) {
+                int c = s->order[gr->start + q];
+                const edl_component_desc *d = s->inst[c].d;
+                for (uint32_t j = 0; j < d->noutputs; j++, k++) {
+                    if (pass && memcmp(&snap[k], &s->y[c][j], sizeof(double))) differ = 1;
+                    snap[k] = s->y[c][j];
+                }
+                for (uint32_t p = 0; p < d->nports; p++)
+                    for (int part = 0; part < 2; part++) {
+                        void *ptr = part ? s->ports[c][p].flow : s->ports[c][p].state;
+                        size_t nd = EDL_SLOT / sizeof(double);
+                        if (pass && memcmp(&snap[k], ptr, nd * sizeof(double))) differ = 1;
+                        memcpy(&snap[k], ptr, nd * sizeof(double));
+                        k += nd;
+                    }
+            }
+            if (pass && differ) {
+                char names[512] = "";
+                for (int q = 0; q < gr->len; q++) {
+                    strncat(names, q ? ", " : "", sizeof names - strlen(names) - 1);
+                    strncat(names, s->m->comps[s->order[gr->start + q]].name, sizeof names - strlen(names) - 1);
+                }
+                edl_logf(s->log, EDL_LOG_ERROR, "%s: algebraic loop through components %s (put a volume or a state between them)",
+                         s->m->file, names);
+                free(snap);
+                return -1;
+            }
+            if (!pass) {
+                for (int q = 0; q < gr->len; q++) {
+                    int c = s->order[gr->start + q];
+                    for (uint32_t j = 0; j < s->inst[c].d->ninputs; j++) s->u[c][j] = *s->usrc[c][j];
+                    edl_eval ev = {0.0, s->x + s->xoff[c], s->ports[c], s->u[c], s->y[c], NULL};
+                    s->inst[c].d->compute_outputs(s->inst[c].self, &ev);
+                }
+            }
+        }
+        free(snap);
+    }
+    return 0;
+}
+
+void edl_sim_options_default(edl_sim_options *o) {
+    memset(o, 0, sizeof *o);
+    o->rtol = 1e-6;
+    o->atol = 1e-6;
+    o->init = EDL_INIT_STEADY;
+}
+
+edl_sim *edl_sim_create(const edl_model *m, const edl_sim_options *o, edl_log *log) {
+    edl_sim *s = calloc(1, sizeof *s);
+    if (!s) return NULL;
+    s->m = m;
+    s->log = log;
+    if (o) s->o = *o; else edl_sim_options_default(&s->o);
+    s->nc = m->ncomps;
+    s->inst = calloc(s->nc + 1, sizeof(edl_instance));
+    s->xoff = calloc(s->nc + 1, sizeof(int));
+    s->nx = calloc(s->nc + 1, sizeof(int));
+    s->fail_comp = s->fail_state = -1;
+    edges reads = {0}, nodeflows = {0};
+    int bad = make_instances(s) || wire(s, &reads, &nodeflows) || build_order(s, &reads) ||
+              build_pattern(s, &reads, &nodeflows);
+    if (!bad) build_colors(s);
+    free(reads.from); free(reads.to); free(nodeflows.from); free(nodeflows.to);
+    if (!bad) bad = check_cycles(s);
+    if (bad) { edl_sim_free(s); return NULL; }
+    return s;
+}
+
+void edl_sim_free(edl_sim *s) {
+    if (!s) return;
+    if (s->cvode) CVodeFree(&s->cvode);
+    if (s->LS) SUNLinSolFree(s->LS);
+    if (s->A) SUNMatDestroy(s->A);
+    if (s->yv) N_VDestroy(s->yv);
+    if (s->abstol) N_VDestroy(s->abstol);
+    if (s->constraints) N_VDestroy(s->constraints);
+    if (s->kv) N_VDestroy(s->kv);
+    if (s->bv) N_VDestroy(s->bv);
+    if (s->sunctx) SUNContext_Free(&s->sunctx);
+    for (int i = 0; i < s->nc; i++) {
+        if (s->inst[i].d) edl_instance_release(&s->inst[i]);
+        if (s->ports) free(s->ports[i]);
+        if (s->u) free(s->u[i]);
+        if (s->y) free(s->y[i]);
+        if (s->usrc) free(s->usrc[i]);
+    }
+    for (int i = 0; i < s->nnodes; i++) free(s->nodes[i].flows);
+    if (s->state_names) for (int i = 0; i < s->n; i++) free(s->state_names[i]);
+    free(s->state_names); free(s->inst); free(s->xoff); free(s->nx);
+    free(s->x); free(s->nominal); free(s->xdot); free(s->tmp1); free(s->tmp2); free(s->tmp3); free(s->tmp4);
+    free(s->ports); free(s->u); free(s->y); free(s->usrc); free(s->udef); free(s->buf);
+    free(s->nodes); free(s->order); free(s->groups); free(s->with_states); free(s->with_step);
+    free(s->in_val); free(s->in_col); free(s->out_src); free(s->out_val);
+    free(s->colptr); free(s->rowind); free(s->color); free(s->color_start); free(s->color_cols);
+    free(s->k1); free(s->k2); free(s->xs);
+    free(s);
+}

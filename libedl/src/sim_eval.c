@@ -1,0 +1,253 @@
+/* sim_eval.c — evaluating the assembled system: inputs at t, the
+ * right-hand side in dependency order, and the coloured FD Jacobian. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include "sim_impl.h"
+
+/* Piecewise-linear inputs from the bound cycle (held outside its range). */
+void edl__inputs_at(edl_sim *s, double t) {
+    const edl_csv *c = s->cycle;
+    if (!c) return;
+    int nr = edl_csv_nrows(c);
+    const double *tt = edl_csv_col(c, 0);
+    int r = s->cyc_row;
+    if (r >= nr - 1) r = nr - 2;
+    if (r < 0) r = 0;
+    while (r > 0 && tt[r] > t) r--;
+    while (r < nr - 2 && tt[r + 1] <= t) r++;
+    s->cyc_row = r;
+    double w = 0.0;
+    if (nr >= 2) {
+        w = (t - tt[r]) / (tt[r + 1] - tt[r]);
+        if (w < 0) w = 0;
+        if (w > 1) w = 1;
+    }
+    for (int i = 0; i < s->m->ninputs; i++) {
+        int col = s->in_col[i];
+        if (col < 0) continue;
+        const double *v = edl_csv_col(c, col);
+        s->in_val[i] = nr >= 2 ? v[r] + w * (v[r + 1] - v[r]) : v[0];
+    }
+}
+
+static void record_fail(edl_sim *s, int comp, int state, double t, edl_status st) {
+    s->fail_comp = comp;
+    s->fail_state = state;
+    s->fail_t = t;
+    s->fail_status = st;
+}
+
+static void sum_node(sim_node *sn) {
+    switch (sn->kind) {
+    case NODE_GAS: {
+        edl_gas_flow *sum = (edl_gas_flow *)sn->sum;
+        memset(sum, 0, sizeof *sum);
+        for (int j = 0; j < sn->nflow; j++) {
+            const edl_gas_flow *f = (const edl_gas_flow *)sn->flows[j];
+            sum->W -= f->W;
+            sum->H -= f->H;
+            for (int k = 0; k < EDL_NSPECIES; k++) sum->WX[k] -= f->WX[k];
+        }
+        break;
+    }
+    case NODE_SHAFT: {
+        double tau = 0;
+        for (int j = 0; j < sn->nflow; j++) tau -= ((const edl_shaft_flow *)sn->flows[j])->tau;
+        ((edl_shaft_flow *)sn->sum)->tau = tau;
+        break;
+    }
+    case NODE_HEAT: {
+        double q = 0;
+        for (int j = 0; j < sn->nflow; j++) q -= ((const edl_heat_flow *)sn->flows[j])->Q;
+        ((edl_heat_flow *)sn->sum)->Q = q;
+        break;
+    }
+    default: break;
+    }
+}
+
+int edl__rhs(edl_sim *s, double t, const double *x, double *xdot) {
+    s->st.rhs_evals++;
+    edl__inputs_at(s, t);
+    int worst = 0;
+    for (int g = 0; g < s->ngroups; g++) {
+        const eval_group *gr = &s->groups[g];
+        for (int pass = 0; pass < gr->passes; pass++)
+            for (int q = 0; q < gr->len; q++) {
+                int c = s->order[gr->start + q];
+                const edl_component_desc *d = s->inst[c].d;
+                double *u = s->u[c];
+                for (uint32_t j = 0; j < d->ninputs; j++) u[j] = *s->usrc[c][j];
+                edl_eval ev = {t, x + s->xoff[c], s->ports[c], u, s->y[c], NULL};
+                edl_status st = d->compute_outputs(s->inst[c].self, &ev);
+                if (st >= EDL_DISCARD) {
+                    record_fail(s, c, -1, t, st);
+                    if (st > EDL_DISCARD) return -1;
+                    worst = 1;
+                }
+            }
+    }
+    for (int k = 0; k < s->nnodes; k++) sum_node(&s->nodes[k]);
+    for (int q = 0; q < s->nwith_states; q++) {
+        int c = s->with_states[q];
+        const edl_component_desc *d = s->inst[c].d;
+        edl_eval ev = {t, x + s->xoff[c], s->ports[c], s->u[c], s->y[c], xdot + s->xoff[c]};
+        edl_status st = d->compute_derivatives(s->inst[c].self, &ev);
+        if (st >= EDL_DISCARD) {
+            record_fail(s, c, -1, t, st);
+            if (st > EDL_DISCARD) return -1;
+            worst = 1;
+        }
+        for (int j = 0; j < s->nx[c]; j++)
+            if (!isfinite(xdot[s->xoff[c] + j])) {
+                record_fail(s, c, j, t, EDL_ERROR);
+                worst = 1; /* recoverable first: a smaller step may avoid it */
+            }
+    }
+    if (worst) s->st.discards++;
+    return worst;
+}
+
+/* Increment for column j: sqrt(unit roundoff) * max(|x_j|, nominal_j), the
+ * usual difference-quotient rule with the state's nominal scale as floor. */
+static double increment(const edl_sim *s, const double *x, int j) {
+    const double srur = 1.4901161193847656e-08;
+    double a = fabs(x[j]) > s->nominal[j] ? fabs(x[j]) : s->nominal[j];
+    return srur * a;
+}
+
+int edl__jac_fd(edl_sim *s, double t, const double *x, const double *f0, double *vals) {
+    double *xp = s->tmp3, *f1 = s->tmp4;
+    memcpy(xp, x, (size_t)s->n * sizeof(double));
+    s->st.jac_evals++;
+    for (int c = 0; c < s->ncolors; c++) {
+        for (int q = s->color_start[c]; q < s->color_start[c + 1]; q++) {
+            int j = s->color_cols[q];
+            xp[j] = x[j] + increment(s, x, j);
+        }
+        int st = edl__rhs(s, t, xp, f1);
+        s->fd_rhs++;
+        if (st) return st;
+        for (int q = s->color_start[c]; q < s->color_start[c + 1]; q++) {
+            int j = s->color_cols[q];
+            double inv = 1.0 / (xp[j] - x[j]);
+            for (int k = s->colptr[j]; k < s->colptr[j + 1]; k++) {
+                int i = s->rowind[k];
+                vals[k] = (f1[i] - f0[i]) * inv;
+            }
+            xp[j] = x[j];
+        }
+    }
+    return 0;
+}
+
+int edl_sim_rhs(edl_sim *s, double t, const double *x, double *xdot) {
+    return edl__rhs(s, t, x, xdot);
+}
+
+int edl_sim_pattern(const edl_sim *s, const int **colptr, const int **rowind) {
+    *colptr = s->colptr;
+    *rowind = s->rowind;
+    return s->nnz;
+}
+
+int edl_sim_ncolors(const edl_sim *s) { return s->ncolors; }
+
+int edl_sim_jacobian_dense(edl_sim *s, double t, const double *x, int colored, double *J) {
+    int n = s->n;
+    double *f0 = malloc(n * sizeof(double)), *vals = malloc((s->nnz + 1) * sizeof(double));
+    int st = edl__rhs(s, t, x, f0);
+    memset(J, 0, (size_t)n * n * sizeof(double));
+    if (!st && colored) {
+        st = edl__jac_fd(s, t, x, f0, vals);
+        for (int j = 0; j < n && !st; j++)
+            for (int k = s->colptr[j]; k < s->colptr[j + 1]; k++) J[(size_t)j * n + s->rowind[k]] = vals[k];
+    } else if (!st) {
+        double *xp = malloc(n * sizeof(double)), *f1 = malloc(n * sizeof(double));
+        memcpy(xp, x, n * sizeof(double));
+        for (int j = 0; j < n && !st; j++) {
+            double h = increment(s, x, j);
+            xp[j] = x[j] + h;
+            st = edl__rhs(s, t, xp, f1);
+            for (int i = 0; i < n; i++) J[(size_t)j * n + i] = (f1[i] - f0[i]) / (xp[j] - x[j]);
+            xp[j] = x[j];
+        }
+        free(xp); free(f1);
+    }
+    free(f0); free(vals);
+    return st;
+}
+
+void edl__fail_message(edl_sim *s, const char *what) {
+    if (s->fail_comp >= 0) {
+        const char *cname = s->m->comps[s->fail_comp].name;
+        if (s->fail_state >= 0)
+            edl_logf(s->log, EDL_LOG_ERROR, "t = %.6g s: %s; component '%s', state '%s' (derivative not finite)",
+                     s->fail_t, what, cname, s->inst[s->fail_comp].d->states[s->fail_state].symbol);
+        else
+            edl_logf(s->log, EDL_LOG_ERROR, "t = %.6g s: %s; component '%s' returned %s", s->fail_t, what, cname,
+                     s->fail_status == EDL_DISCARD ? "DISCARD" : s->fail_status == EDL_FATAL ? "FATAL" : "ERROR");
+    } else
+        edl_logf(s->log, EDL_LOG_ERROR, "t = %.6g s: %s", s->t, what);
+}
+
+/* ---- accessors ------------------------------------------------------------- */
+int edl_sim_nstates(const edl_sim *s) { return s->n; }
+const char *edl_sim_state_name(const edl_sim *s, int i) { return s->state_names[i]; }
+int edl_sim_find_state(const edl_sim *s, const char *name) {
+    for (int i = 0; i < s->n; i++) if (strcmp(s->state_names[i], name) == 0) return i;
+    return -1;
+}
+double *edl_sim_states(edl_sim *s) { return s->x; }
+const double *edl_sim_nominal(const edl_sim *s) { return s->nominal; }
+double edl_sim_time(const edl_sim *s) { return s->t; }
+double edl_sim_get_input(const edl_sim *s, int i) { return s->in_val[i]; }
+
+const double *edl_sim_outputs(edl_sim *s) {
+    edl__rhs(s, s->t, s->x, s->xdot);
+    s->st.rhs_evals--; /* output evaluation is not a solver RHS evaluation */
+    for (int i = 0; i < s->m->noutputs; i++) s->out_val[i] = *s->out_src[i];
+    return s->out_val;
+}
+
+int edl_sim_set_input(edl_sim *s, const char *name, double v) {
+    for (int i = 0; i < s->m->ninputs; i++)
+        if (strcmp(s->m->inputs[i].name, name) == 0) {
+            s->in_col[i] = -1;
+            s->in_val[i] = v;
+            return 0;
+        }
+    edl_logf(s->log, EDL_LOG_ERROR, "model '%s' has no input '%s'", s->m->name, name);
+    return -1;
+}
+
+int edl_sim_bind_cycle(edl_sim *s, const edl_csv *c) {
+    int bad = 0;
+    if (edl_csv_ncols(c) < 1 || strcmp(edl_csv_header(c, 0), "time") != 0) {
+        edl_logf(s->log, EDL_LOG_ERROR, "%s: first column must be 'time' [s]", edl_csv_name(c));
+        return -1;
+    }
+    if (edl_csv_nrows(c) < 1) {
+        edl_logf(s->log, EDL_LOG_ERROR, "%s: no data rows", edl_csv_name(c));
+        return -1;
+    }
+    if (edl_csv_check_increasing(c, 0, s->log)) return -1;
+    for (int i = 0; i < s->m->ninputs; i++) {
+        int col = edl_csv_find(c, s->m->inputs[i].name);
+        if (col < 0 && !s->m->inputs[i].has_def) {
+            char why[256];
+            snprintf(why, sizeof why, "input '%s' of model '%s'", s->m->inputs[i].name, s->m->name);
+            edl_csv_require(c, s->m->inputs[i].name, why, s->log);
+            bad = 1;
+        }
+        s->in_col[i] = col;
+    }
+    if (bad) return -1;
+    s->cycle = c;
+    s->cyc_row = 0;
+    return 0;
+}
+
+void edl_sim_get_stats(const edl_sim *s, edl_sim_stats *st) { *st = s->st; }

@@ -1,0 +1,81 @@
+/* sim_impl.h — the assembled system, shared by the sim*.c files. */
+#ifndef EDL_SIM_IMPL_H
+#define EDL_SIM_IMPL_H
+
+#include <sundials/sundials_context.h>
+#include <nvector/nvector_serial.h>
+#include <sunmatrix/sunmatrix_sparse.h>
+#include <sunlinsol/sunlinsol_klu.h>
+#include "edl/sim.h"
+#include "model_impl.h"
+
+#define EDL_SLOT 256 /* bytes of one port buffer, >= sizeof(edl_gas_state) */
+
+typedef struct {
+    int start, len, passes; /* a run of order[] evaluated `passes` times */
+} eval_group;
+
+typedef struct {
+    int comp;                 /* owner of the node (NODE port) */
+    node_kind kind;
+    unsigned char *state;     /* potential */
+    unsigned char *sum;       /* net flow into the node (= -sum of FLOW ports) */
+    int nflow;
+    unsigned char **flows;    /* the FLOW ports' own flow buffers */
+} sim_node;
+
+struct edl_sim {
+    const edl_model *m;
+    edl_log *log;
+    edl_sim_options o;
+    int nc;
+    edl_instance *inst;
+    int *xoff, *nx;           /* state offset and count per component */
+    int n;                    /* number of states */
+    double *x, *nominal, *xdot, *tmp1, *tmp2, *tmp3, *tmp4;
+    char **state_names;
+    edl_port_io **ports;      /* per component */
+    double **u, **y;          /* per component inputs and outputs */
+    const double ***usrc;     /* per component input: where its value comes from */
+    double *udef;             /* storage of unconnected input defaults */
+    unsigned char *buf;       /* all port buffers */
+    sim_node *nodes; int nnodes;
+    int *order; eval_group *groups; int ngroups;
+    int *with_states, nwith_states;
+    int *with_step, nwith_step;
+    /* model inputs */
+    double *in_val;
+    const edl_csv *cycle;
+    int *in_col; int cyc_row;
+    /* model outputs */
+    const double **out_src; double *out_val;
+    /* sparsity and colouring */
+    int nnz; int *colptr, *rowind; int ncolors; int *color;
+    int *color_start, *color_cols; /* columns grouped by colour */
+    /* solver */
+    SUNContext sunctx;
+    void *cvode;
+    N_Vector yv, abstol, constraints;
+    SUNMatrix A;
+    SUNLinearSolver LS;
+    double t;
+    int started;
+    /* fixed-step */
+    double *k1, *k2, *xs;
+    N_Vector kv, bv;
+    /* failure attribution */
+    int fail_comp, fail_state; double fail_t; edl_status fail_status;
+    edl_sim_stats st;
+    long fd_rhs;
+};
+
+/* The right-hand side at (t, x): 0 ok, 1 recoverable (DISCARD / non-finite),
+ * -1 error.  Records the failing component. */
+int edl__rhs(edl_sim *s, double t, const double *x, double *xdot);
+/* Coloured FD Jacobian into the CSC value array vals (pattern order);
+ * f0 = f(t, x) given. */
+int edl__jac_fd(edl_sim *s, double t, const double *x, const double *f0, double *vals);
+void edl__inputs_at(edl_sim *s, double t);
+void edl__fail_message(edl_sim *s, const char *what);
+
+#endif

@@ -1,0 +1,423 @@
+/* sim_solve.c — time integration (CVODE BDF + KLU, or the fixed-step
+ * Rosenbrock mode), steady-state initialisation (KINSOL + KLU) and the
+ * cycle run loop. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <cvode/cvode.h>
+#include <kinsol/kinsol.h>
+#include "sim_impl.h"
+
+static double now_s(void) {
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* ---- SUNDIALS callbacks ------------------------------------------------------ */
+static int cv_rhs(sunrealtype t, N_Vector y, N_Vector yd, void *user) {
+    return edl__rhs(user, t, N_VGetArrayPointer(y), N_VGetArrayPointer(yd));
+}
+
+/* Fill a SUNSparseMatrix with the coloured FD Jacobian.  The pattern is
+ * rewritten each time (SUNMatZero clears the index arrays). */
+static int fill_jac(edl_sim *s, double t, const double *x, const double *f0, SUNMatrix J) {
+    memcpy(SUNSparseMatrix_IndexPointers(J), s->colptr, (size_t)(s->n + 1) * sizeof(sunindextype));
+    memcpy(SUNSparseMatrix_IndexValues(J), s->rowind, (size_t)s->nnz * sizeof(sunindextype));
+    return edl__jac_fd(s, t, x, f0, SUNSparseMatrix_Data(J));
+}
+
+static int cv_jac(sunrealtype t, N_Vector y, N_Vector fy, SUNMatrix J, void *user, N_Vector t1,
+                  N_Vector t2, N_Vector t3) {
+    return fill_jac(user, t, N_VGetArrayPointer(y), N_VGetArrayPointer(fy), J);
+}
+
+static void sun_err(int code, const char *module, const char *fn, char *msg, void *user) {
+    edl_sim *s = user;
+    edl_logf(s->log, code < 0 ? EDL_LOG_DEBUG : EDL_LOG_DEBUG, "%s %s: %s", module, fn, msg);
+}
+
+static int ensure_linear(edl_sim *s) {
+    if (s->A) return 0;
+    if (!s->sunctx && SUNContext_Create(NULL, &s->sunctx)) return -1;
+    s->yv = N_VNew_Serial(s->n, s->sunctx);
+    s->A = SUNSparseMatrix(s->n, s->n, s->nnz, CSC_MAT, s->sunctx);
+    s->LS = SUNLinSol_KLU(s->yv, s->A, s->sunctx);
+    return s->LS ? 0 : -1;
+}
+
+static int start_cvode(edl_sim *s) {
+    if (ensure_linear(s)) return -1;
+    memcpy(N_VGetArrayPointer(s->yv), s->x, (size_t)s->n * sizeof(double));
+    if (s->cvode) {
+        CVodeReInit(s->cvode, s->t, s->yv);
+        return 0;
+    }
+    s->cvode = CVodeCreate(CV_BDF, s->sunctx);
+    if (!s->cvode || CVodeInit(s->cvode, cv_rhs, s->t, s->yv)) return -1;
+    CVodeSetUserData(s->cvode, s);
+    CVodeSetErrHandlerFn(s->cvode, sun_err, s);
+    s->abstol = N_VNew_Serial(s->n, s->sunctx);
+    s->constraints = N_VNew_Serial(s->n, s->sunctx);
+    double *at = N_VGetArrayPointer(s->abstol), *cs = N_VGetArrayPointer(s->constraints);
+    int any_pos = 0;
+    for (int c = 0; c < s->nc; c++)
+        for (int j = 0; j < s->nx[c]; j++) {
+            int i = s->xoff[c] + j;
+            at[i] = s->o.atol * s->nominal[i];
+            cs[i] = (s->inst[c].d->states[j].flags & EDL_STATE_POSITIVE) ? 2.0 : 0.0;
+            any_pos |= cs[i] != 0.0;
+        }
+    CVodeSVtolerances(s->cvode, s->o.rtol, s->abstol);
+    if (any_pos) CVodeSetConstraints(s->cvode, s->constraints);
+    CVodeSetLinearSolver(s->cvode, s->LS, s->A);
+    CVodeSetJacFn(s->cvode, cv_jac);
+    CVodeSetMaxNumSteps(s->cvode, 500000);
+    CVodeSetMaxErrTestFails(s->cvode, 20);
+    CVodeSetMaxConvFails(s->cvode, 20);
+    if (s->o.max_step > 0) CVodeSetMaxStep(s->cvode, s->o.max_step);
+    return 0;
+}
+
+static void step_completed(edl_sim *s, double t, const double *x) {
+    for (int q = 0; q < s->nwith_step; q++) {
+        int c = s->with_step[q];
+        s->inst[c].d->step_completed(s->inst[c].self, t, x + s->xoff[c], s->u[c]);
+    }
+}
+
+/* Largest weighted local error: the state the solver struggled with. */
+static void blame_state(edl_sim *s) {
+    if (s->fail_comp >= 0 || !s->cvode) return;
+    N_Vector ele = N_VClone(s->yv), ewt = N_VClone(s->yv);
+    if (CVodeGetEstLocalErrors(s->cvode, ele) == 0 && CVodeGetErrWeights(s->cvode, ewt) == 0) {
+        double *e = N_VGetArrayPointer(ele), *w = N_VGetArrayPointer(ewt), best = -1;
+        int bi = -1;
+        for (int i = 0; i < s->n; i++) if (fabs(e[i] * w[i]) > best) { best = fabs(e[i] * w[i]); bi = i; }
+        for (int c = 0; c < s->nc && bi >= 0; c++)
+            if (bi >= s->xoff[c] && bi < s->xoff[c] + s->nx[c]) { s->fail_comp = c; s->fail_state = bi - s->xoff[c]; }
+        s->fail_t = s->t;
+    }
+    N_VDestroy(ele);
+    N_VDestroy(ewt);
+}
+
+static double next_breakpoint(const edl_sim *s, double t) {
+    if (!s->cycle) return INFINITY;
+    const double *tt = edl_csv_col(s->cycle, 0);
+    int nr = edl_csv_nrows(s->cycle);
+    int r = s->cyc_row;
+    while (r > 0 && tt[r] > t) r--;
+    while (r < nr && tt[r] <= t * (1 + 1e-15) + 1e-300) r++;
+    return r < nr ? tt[r] : INFINITY;
+}
+
+/* ---- fixed step: ROS2 (Verwer et al. 1999), gamma = 1 + 1/sqrt(2):
+ *   (I - g h J) k1 = f(t, x)
+ *   (I - g h J) k2 = f(t + h, x + h k1) - 2 k1
+ *   x+ = x + 1.5 h k1 + 0.5 h k2
+ * second order and L-stable; a W-method (order 2 for any matrix in place of
+ * J); one KLU refactorisation a step. */
+static int fixed_step(edl_sim *s, double h) {
+    const double g = 1.0 + 1.0 / sqrt(2.0);
+    int n = s->n;
+    double *x = s->x, *f0 = s->xdot, *vals = SUNSparseMatrix_Data(s->A);
+    int st = edl__rhs(s, s->t, x, f0);
+    if (st) return -1;
+    if (fill_jac(s, s->t, x, f0, s->A)) return -1;
+    /* M = I - g h J, in place on the pattern (diagonal always present) */
+    for (int j = 0; j < n; j++)
+        for (int k = s->colptr[j]; k < s->colptr[j + 1]; k++)
+            vals[k] = (s->rowind[k] == j ? 1.0 : 0.0) - g * h * vals[k];
+    if (SUNLinSolSetup(s->LS, s->A)) return -1;
+    s->st.lin_setups++;
+    s->st.klu_factorizations++;
+    double *b = N_VGetArrayPointer(s->bv), *k1 = s->k1, *k2 = s->k2;
+    memcpy(b, f0, n * sizeof(double));
+    if (SUNLinSolSolve(s->LS, s->A, s->kv, s->bv, 0)) return -1;
+    memcpy(k1, N_VGetArrayPointer(s->kv), n * sizeof(double));
+    for (int i = 0; i < n; i++) s->xs[i] = x[i] + h * k1[i];
+    if (edl__rhs(s, s->t + h, s->xs, b)) return -1;
+    for (int i = 0; i < n; i++) b[i] -= 2.0 * k1[i];
+    if (SUNLinSolSolve(s->LS, s->A, s->kv, s->bv, 0)) return -1;
+    memcpy(k2, N_VGetArrayPointer(s->kv), n * sizeof(double));
+    for (int i = 0; i < n; i++) x[i] += h * (1.5 * k1[i] + 0.5 * k2[i]);
+    s->t += h;
+    s->st.steps++;
+    for (int i = 0; i < n; i++)
+        if (!isfinite(x[i])) {
+            for (int c = 0; c < s->nc; c++)
+                if (i >= s->xoff[c] && i < s->xoff[c] + s->nx[c]) { s->fail_comp = c; s->fail_state = i - s->xoff[c]; }
+            s->fail_t = s->t;
+            return -1;
+        }
+    step_completed(s, s->t, x);
+    return 0;
+}
+
+static int start_fixed(edl_sim *s) {
+    if (ensure_linear(s)) return -1;
+    if (!s->kv) {
+        s->kv = N_VNew_Serial(s->n, s->sunctx);
+        s->bv = N_VNew_Serial(s->n, s->sunctx);
+        s->k1 = calloc(s->n, sizeof(double));
+        s->k2 = calloc(s->n, sizeof(double));
+        s->xs = calloc(s->n, sizeof(double));
+    }
+    return 0;
+}
+
+static int start(edl_sim *s) {
+    if (s->started) return 0;
+    int rc = s->o.fixed_step > 0 ? start_fixed(s) : start_cvode(s);
+    if (rc) { edl_logf(s->log, EDL_LOG_ERROR, "solver setup failed"); return -1; }
+    s->started = 1;
+    return 0;
+}
+
+static void update_stats(edl_sim *s) {
+    if (!s->cvode) return;
+    long v;
+    if (!CVodeGetNumSteps(s->cvode, &v)) s->st.steps = v;
+    if (!CVodeGetNumLinSolvSetups(s->cvode, &v)) { s->st.lin_setups = v; s->st.klu_factorizations = v; }
+    if (!CVodeGetNumErrTestFails(s->cvode, &v)) s->st.err_test_fails = v;
+    if (!CVodeGetNumNonlinSolvConvFails(s->cvode, &v)) s->st.nonlin_conv_fails = v;
+}
+
+static const char *cv_flag_text(int flag) {
+    switch (flag) {
+    case CV_TOO_MUCH_WORK: return "solver took too many steps (CV_TOO_MUCH_WORK)";
+    case CV_TOO_MUCH_ACC: return "solver could not reach the accuracy (CV_TOO_MUCH_ACC)";
+    case CV_ERR_FAILURE: return "solver error tests failed repeatedly (CV_ERR_FAILURE)";
+    case CV_CONV_FAILURE: return "solver failed to converge (CV_CONV_FAILURE)";
+    case CV_RHSFUNC_FAIL: return "a component failed (CV_RHSFUNC_FAIL)";
+    case CV_REPTD_RHSFUNC_ERR: return "a component kept failing or returning non-finite derivatives (CV_REPTD_RHSFUNC_ERR)";
+    case CV_UNREC_RHSFUNC_ERR: return "a component failed unrecoverably (CV_UNREC_RHSFUNC_ERR)";
+    case CV_LSETUP_FAIL: return "sparse Jacobian factorisation failed (CV_LSETUP_FAIL)";
+    case CV_LSOLVE_FAIL: return "sparse linear solve failed (CV_LSOLVE_FAIL)";
+    case CV_CONSTR_FAIL: return "a positive state (pressure, mass, temperature) could not be kept positive (CV_CONSTR_FAIL)";
+    default: return "solver failure";
+    }
+}
+
+/* Integrate to t_end, calling step_completed after every accepted step.
+ * With out != NULL, output rows at t0 + k*dt_out are produced on the way. */
+typedef struct { double dt, next; edl_row_fn row; void *user; int noutputs; } out_ctl;
+
+static int emit_rows_upto(edl_sim *s, double t_reached, out_ctl *oc, N_Vector tmp) {
+    while (oc && oc->row && oc->next <= t_reached * (1 + 1e-14) + 1e-12) {
+        double tout = oc->next;
+        double *xs = N_VGetArrayPointer(tmp);
+        if (s->cvode && s->o.fixed_step <= 0) {
+            if (CVodeGetDky(s->cvode, tout, 0, tmp)) memcpy(xs, s->x, s->n * sizeof(double));
+        } else memcpy(xs, s->x, s->n * sizeof(double));
+        edl__rhs(s, tout, xs, s->tmp2);
+        s->st.rhs_evals--;
+        for (int i = 0; i < s->m->noutputs; i++)
+            s->out_val[i] = s->m->outputs[i].kind == REF_STATE
+                                ? xs[s->xoff[s->m->outputs[i].comp] + s->m->outputs[i].index]
+                                : *s->out_src[i];
+        if (oc->row(oc->user, tout, s->out_val, s->m->noutputs)) return -1;
+        oc->next += oc->dt;
+    }
+    return 0;
+}
+
+static int integrate(edl_sim *s, double t_end, out_ctl *oc) {
+    if (start(s)) return -1;
+    N_Vector tmp = N_VClone(s->yv);
+    int rc = 0;
+    if (s->o.fixed_step > 0) {
+        double h = s->o.fixed_step;
+        while (s->t < t_end - 1e-12 * (fabs(t_end) + 1)) {
+            double hh = fmin(h, t_end - s->t);
+            if (fixed_step(s, hh)) { edl__fail_message(s, "fixed-step integration failed"); rc = -1; break; }
+            if (emit_rows_upto(s, s->t, oc, tmp)) { rc = -1; break; }
+        }
+        N_VDestroy(tmp);
+        return rc;
+    }
+    while (s->t < t_end) {
+        double bp = next_breakpoint(s, s->t);
+        double stop = bp < t_end ? bp : t_end;
+        CVodeSetStopTime(s->cvode, stop);
+        sunrealtype tret;
+        s->fail_comp = -1;
+        int flag = CVode(s->cvode, t_end, s->yv, &tret, CV_ONE_STEP);
+        if (flag < 0) {
+            blame_state(s);
+            edl__fail_message(s, cv_flag_text(flag));
+            rc = -1;
+            break;
+        }
+        s->t = tret;
+        memcpy(s->x, N_VGetArrayPointer(s->yv), s->n * sizeof(double));
+        step_completed(s, s->t, s->x);
+        if (emit_rows_upto(s, s->t, oc, tmp)) { rc = -1; break; }
+        if (flag == CV_TSTOP_RETURN && stop >= t_end) break;
+    }
+    update_stats(s);
+    N_VDestroy(tmp);
+    return rc;
+}
+
+int edl_sim_advance(edl_sim *s, double t) {
+    if (!(t > s->t)) return 0;
+    double w0 = now_s();
+    int rc = integrate(s, t, NULL);
+    s->st.wall_time_s += now_s() - w0;
+    s->st.sim_time_s = s->t;
+    return rc;
+}
+
+int edl_sim_run(edl_sim *s, double dt_out, double t_end, edl_row_fn row, void *user,
+                volatile int *stop_flag) {
+    double t0 = s->t;
+    if (t_end <= 0) {
+        if (!s->cycle) { edl_logf(s->log, EDL_LOG_ERROR, "no cycle bound and no end time"); return -1; }
+        t_end = edl_csv_col(s->cycle, 0)[edl_csv_nrows(s->cycle) - 1];
+    }
+    if (dt_out <= 0) dt_out = 0.1;
+    out_ctl oc = {dt_out, t0, row, user, s->m->noutputs};
+    double w0 = now_s();
+    int rc = 0;
+    if (start(s)) return -1;
+    N_Vector tmp = N_VClone(s->yv);
+    rc = emit_rows_upto(s, t0, &oc, tmp);
+    N_VDestroy(tmp);
+    /* integrate in chunks of one output interval so the stop flag is polled */
+    while (!rc && s->t < t_end - 1e-12 * (fabs(t_end) + 1)) {
+        if (stop_flag && *stop_flag) { rc = 1; break; }
+        double chunk = s->t + dt_out;
+        if (chunk > t_end) chunk = t_end;
+        rc = integrate(s, chunk, &oc);
+    }
+    s->st.wall_time_s += now_s() - w0;
+    s->st.sim_time_s = s->t - t0;
+    return rc;
+}
+
+/* ---- steady state -------------------------------------------------------------- */
+static int kin_f(N_Vector x, N_Vector f, void *user) {
+    edl_sim *s = user;
+    return edl__rhs(s, s->t, N_VGetArrayPointer(x), N_VGetArrayPointer(f));
+}
+
+static int kin_jac(N_Vector x, N_Vector fx, SUNMatrix J, void *user, N_Vector t1, N_Vector t2) {
+    edl_sim *s = user;
+    return fill_jac(s, s->t, N_VGetArrayPointer(x), N_VGetArrayPointer(fx), J);
+}
+
+/* max_i |f_i| * 1 s / nominal_i: the derivative in nominal scales per second */
+static double scaled_residual(edl_sim *s, const double *x, int *worst) {
+    double r = 0;
+    if (edl__rhs(s, s->t, x, s->tmp1)) return INFINITY;
+    for (int i = 0; i < s->n; i++) {
+        double v = fabs(s->tmp1[i]) / s->nominal[i];
+        if (!(v <= r)) { r = v; if (worst) *worst = i; }
+    }
+    return r;
+}
+
+static int newton(edl_sim *s) {
+    if (ensure_linear(s)) return -1;
+    void *kin = KINCreate(s->sunctx);
+    N_Vector x = N_VNew_Serial(s->n, s->sunctx), us = N_VClone(x), fs = N_VClone(x), cons = N_VClone(x);
+    memcpy(N_VGetArrayPointer(x), s->x, s->n * sizeof(double));
+    double *u = N_VGetArrayPointer(us), *f = N_VGetArrayPointer(fs), *c = N_VGetArrayPointer(cons);
+    for (int ci = 0; ci < s->nc; ci++)
+        for (int j = 0; j < s->nx[ci]; j++) {
+            int i = s->xoff[ci] + j;
+            u[i] = 1.0 / s->nominal[i];
+            f[i] = 1.0 / s->nominal[i];
+            c[i] = (s->inst[ci].d->states[j].flags & EDL_STATE_POSITIVE) ? 2.0 : 0.0;
+        }
+    KINInit(kin, kin_f, x);
+    KINSetUserData(kin, s);
+    KINSetErrHandlerFn(kin, sun_err, s);
+    KINSetConstraints(kin, cons);
+    KINSetFuncNormTol(kin, 1e-10);
+    KINSetScaledStepTol(kin, 1e-14);
+    KINSetNumMaxIters(kin, 200);
+    KINSetMaxSetupCalls(kin, 1);
+    KINSetLinearSolver(kin, s->LS, s->A);
+    KINSetJacFn(kin, kin_jac);
+    int flag = KINSol(kin, x, KIN_LINESEARCH, us, fs);
+    double r = scaled_residual(s, N_VGetArrayPointer(x), NULL);
+    int ok = (flag >= 0 || r < 1e-8) && r < 1e-7;
+    if (ok) memcpy(s->x, N_VGetArrayPointer(x), s->n * sizeof(double));
+    KINFree(&kin);
+    N_VDestroy(x); N_VDestroy(us); N_VDestroy(fs); N_VDestroy(cons);
+    return ok ? 0 : -1;
+}
+
+int edl_sim_initialize(edl_sim *s, double t0) {
+    s->t = t0;
+    edl__inputs_at(s, t0);
+    for (int i = 0; i < s->m->ninputs; i++)
+        if (isnan(s->in_val[i])) {
+            edl_logf(s->log, EDL_LOG_ERROR, "input '%s' has no value (no cycle column, no default)",
+                     s->m->inputs[i].name);
+            return -1;
+        }
+    if (s->o.init == EDL_INIT_GIVEN || s->n == 0) return 0;
+    if (newton(s) == 0) return 0;
+    /* Fallback: settle with the inputs frozen at t0, then Newton again. */
+    const edl_csv *cyc = s->cycle;
+    double *frozen = malloc((s->m->ninputs + 1) * sizeof(double));
+    memcpy(frozen, s->in_val, s->m->ninputs * sizeof(double));
+    int *cols = malloc((s->m->ninputs + 1) * sizeof(int));
+    memcpy(cols, s->in_col, s->m->ninputs * sizeof(int));
+    s->cycle = NULL;
+    double *x_save = malloc(s->n * sizeof(double));
+    memcpy(x_save, s->x, s->n * sizeof(double));
+    int rc = -1;
+    edl_log *keep = s->log;
+    edl_log quiet = {0};
+    s->log = &quiet;
+    for (double span = 10.0; span <= 640.0 && rc; span *= 4) {
+        s->started = 0;
+        if (edl_sim_advance(s, s->t + span) == 0 && newton(s) == 0) rc = 0;
+        else if (scaled_residual(s, s->x, NULL) < 1e-7) rc = 0;
+    }
+    s->log = keep;
+    s->cycle = cyc;
+    memcpy(s->in_col, cols, s->m->ninputs * sizeof(int));
+    memcpy(s->in_val, frozen, s->m->ninputs * sizeof(double));
+    s->t = t0;
+    s->started = 0;
+    if (s->cvode) { CVodeFree(&s->cvode); N_VDestroy(s->abstol); N_VDestroy(s->constraints); s->abstol = s->constraints = NULL; }
+    if (rc) {
+        int worst = -1;
+        edl_logf(s->log, EDL_LOG_ERROR, "no steady state found at t = %g s; residuals |dx/dt|/nominal [1/s] per state:", t0);
+        scaled_residual(s, s->x, &worst);
+        for (int i = 0; i < s->n; i++)
+            edl_logf(s->log, EDL_LOG_ERROR, "  %-28s %.3e%s", s->state_names[i],
+                     fabs(s->tmp1[i]) / s->nominal[i], i == worst ? "  <- largest" : "");
+        memcpy(s->x, x_save, s->n * sizeof(double));
+    }
+    free(frozen); free(cols); free(x_save);
+    return rc;
+}
+
+int edl_sim_load_states(edl_sim *s, const char *path) {
+    edl_csv *c = edl_csv_load(path, s->log);
+    if (!c) return -1;
+    /* columns named like states; the first row is used */
+    int used = 0;
+    for (int j = 0; j < edl_csv_ncols(c); j++) {
+        int i = edl_sim_find_state(s, edl_csv_header(c, j));
+        if (i < 0) {
+            if (strcmp(edl_csv_header(c, j), "time") == 0) continue;
+            edl_logf(s->log, EDL_LOG_ERROR, "%s: column '%s' is not a state of the model", path, edl_csv_header(c, j));
+            edl_csv_free(c);
+            return -1;
+        }
+        s->x[i] = edl_csv_value(c, edl_csv_nrows(c) - 1, j);
+        used++;
+    }
+    edl_csv_free(c);
+    return used ? 0 : -1;
+}
