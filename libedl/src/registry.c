@@ -103,24 +103,27 @@ static int check_desc(const edl_component_desc *d, char *why, size_t n) {
         if (!d->outputs[i].symbol || !d->outputs[i].unit || !d->outputs[i].unit[0]) { snprintf(why, n, "component '%s': output %u has no symbol or unit", d->id, i); return -1; }
     for (uint32_t i = 0; i < d->nports; i++)
         if (!d->ports[i].symbol || d->ports[i].kind > EDL_PORT_HEAT || d->ports[i].role > EDL_ROLE_FLOW) { snprintf(why, n, "component '%s': port %u malformed", d->id, i); return -1; }
-    /* Symbols are unique within the component: a model names them all in
-     * one namespace (component.symbol). */
+    /* Symbols must be unique where the model file resolves them: parameters
+     * among parameters; ports, inputs and outputs together (connections);
+     * states among states (an output may share a state's symbol, e.g. "p",
+     * and is then what an output alias names). */
     uint32_t total = d->nparams + d->nstates + d->ninputs + d->noutputs + d->nports;
     const char **syms = malloc((total ? total : 1) * sizeof *syms);
     if (!syms) { snprintf(why, n, "out of memory"); return -1; }
-    int k = 0;
-    for (uint32_t i = 0; i < d->nparams; i++) syms[k++] = d->params[i].symbol;
-    for (uint32_t i = 0; i < d->nports; i++) syms[k++] = d->ports[i].symbol;
-    int np = k;
     const char *which = NULL;
-    int bad = dup_symbol(syms, np, &which);
-    /* States, inputs and outputs share a namespace (outputs may repeat a
-     * state's symbol only if they mean the same: not allowed, keep unique). */
+    int k = 0, bad;
+    for (uint32_t i = 0; i < d->nparams; i++) syms[k++] = d->params[i].symbol;
+    bad = dup_symbol(syms, k, &which);
+    if (!bad) {
+        k = 0;
+        for (uint32_t i = 0; i < d->nports; i++) syms[k++] = d->ports[i].symbol;
+        for (uint32_t i = 0; i < d->ninputs; i++) syms[k++] = d->inputs[i].symbol;
+        for (uint32_t i = 0; i < d->noutputs; i++) syms[k++] = d->outputs[i].symbol;
+        bad = dup_symbol(syms, k, &which);
+    }
     if (!bad) {
         k = 0;
         for (uint32_t i = 0; i < d->nstates; i++) syms[k++] = d->states[i].symbol;
-        for (uint32_t i = 0; i < d->ninputs; i++) syms[k++] = d->inputs[i].symbol;
-        for (uint32_t i = 0; i < d->noutputs; i++) syms[k++] = d->outputs[i].symbol;
         bad = dup_symbol(syms, k, &which);
     }
     free(syms);

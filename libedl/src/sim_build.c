@@ -6,6 +6,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <cvode/cvode.h>
 #include "sim_impl.h"
 
 /* ---- component bitsets ---------------------------------------------------- */
@@ -437,7 +438,7 @@ void edl_sim_free(edl_sim *s) {
     free(s->ports); free(s->u); free(s->y); free(s->usrc); free(s->udef); free(s->buf);
     free(s->nodes); free(s->order); free(s->groups); free(s->with_states); free(s->with_step);
     free(s->in_val); free(s->in_col); free(s->out_src); free(s->out_val);
-    free(s->colptr); free(s->rowind); free(s->color); free(s->color_start); free(s->color_cols);
+    free(s->colptr); free(s->rowind); free(s->sun_colptr); free(s->sun_rowind); free(s->color); free(s->color_start); free(s->color_cols);
     free(s->k1); free(s->k2); free(s->xs);
     free(s);
 }

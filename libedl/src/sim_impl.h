@@ -51,6 +51,7 @@ struct edl_sim {
     const double **out_src; double *out_val;
     /* sparsity and colouring */
     int nnz; int *colptr, *rowind; int ncolors; int *color;
+    sunindextype *sun_colptr, *sun_rowind; /* the pattern in SUNDIALS' index type */
     int *color_start, *color_cols; /* columns grouped by colour */
     /* solver */
     SUNContext sunctx;

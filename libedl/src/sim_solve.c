@@ -24,8 +24,8 @@ static int cv_rhs(sunrealtype t, N_Vector y, N_Vector yd, void *user) {
 /* Fill a SUNSparseMatrix with the coloured FD Jacobian.  The pattern is
  * rewritten each time (SUNMatZero clears the index arrays). */
 static int fill_jac(edl_sim *s, double t, const double *x, const double *f0, SUNMatrix J) {
-    memcpy(SUNSparseMatrix_IndexPointers(J), s->colptr, (size_t)(s->n + 1) * sizeof(sunindextype));
-    memcpy(SUNSparseMatrix_IndexValues(J), s->rowind, (size_t)s->nnz * sizeof(sunindextype));
+    memcpy(SUNSparseMatrix_IndexPointers(J), s->sun_colptr, (size_t)(s->n + 1) * sizeof(sunindextype));
+    memcpy(SUNSparseMatrix_IndexValues(J), s->sun_rowind, (size_t)s->nnz * sizeof(sunindextype));
     return edl__jac_fd(s, t, x, f0, SUNSparseMatrix_Data(J));
 }
 
@@ -44,6 +44,10 @@ static int ensure_linear(edl_sim *s) {
     if (!s->sunctx && SUNContext_Create(NULL, &s->sunctx)) return -1;
     s->yv = N_VNew_Serial(s->n, s->sunctx);
     s->A = SUNSparseMatrix(s->n, s->n, s->nnz, CSC_MAT, s->sunctx);
+    s->sun_colptr = malloc((size_t)(s->n + 1) * sizeof(sunindextype));
+    s->sun_rowind = malloc((size_t)(s->nnz + 1) * sizeof(sunindextype));
+    for (int j = 0; j <= s->n; j++) s->sun_colptr[j] = s->colptr[j];
+    for (int k = 0; k < s->nnz; k++) s->sun_rowind[k] = s->rowind[k];
     s->LS = SUNLinSol_KLU(s->yv, s->A, s->sunctx);
     return s->LS ? 0 : -1;
 }
@@ -67,7 +71,7 @@ static int start_cvode(edl_sim *s) {
         for (int j = 0; j < s->nx[c]; j++) {
             int i = s->xoff[c] + j;
             at[i] = s->o.atol * s->nominal[i];
-            cs[i] = (s->inst[c].d->states[j].flags & EDL_STATE_POSITIVE) ? 2.0 : 0.0;
+            cs[i] = (s->inst[c].d->states[j].flags & EDL_STATE_POSITIVE) ? 1.0 : 0.0; /* >= 0 */
             any_pos |= cs[i] != 0.0;
         }
     CVodeSVtolerances(s->cvode, s->o.rtol, s->abstol);
@@ -198,7 +202,7 @@ static const char *cv_flag_text(int flag) {
     case CV_LSETUP_FAIL: return "sparse Jacobian factorisation failed (CV_LSETUP_FAIL)";
     case CV_LSOLVE_FAIL: return "sparse linear solve failed (CV_LSOLVE_FAIL)";
     case CV_CONSTR_FAIL: return "a positive state (pressure, mass, temperature) could not be kept positive (CV_CONSTR_FAIL)";
-    default: return "solver failure";
+    default: return "solver failure (CVODE flag)";
     }
 }
 
@@ -210,7 +214,9 @@ static int emit_rows_upto(edl_sim *s, double t_reached, out_ctl *oc, N_Vector tm
     while (oc && oc->row && oc->next <= t_reached * (1 + 1e-14) + 1e-12) {
         double tout = oc->next;
         double *xs = N_VGetArrayPointer(tmp);
-        if (s->cvode && s->o.fixed_step <= 0) {
+        /* between steps: CVODE's interpolant; at the current point (or in
+         * fixed-step mode, where rows fall on steps) the state itself */
+        if (s->cvode && s->o.fixed_step <= 0 && tout < s->t) {
             if (CVodeGetDky(s->cvode, tout, 0, tmp)) memcpy(xs, s->x, s->n * sizeof(double));
         } else memcpy(xs, s->x, s->n * sizeof(double));
         edl__rhs(s, tout, xs, s->tmp2);
@@ -248,7 +254,9 @@ static int integrate(edl_sim *s, double t_end, out_ctl *oc) {
         int flag = CVode(s->cvode, t_end, s->yv, &tret, CV_ONE_STEP);
         if (flag < 0) {
             blame_state(s);
-            edl__fail_message(s, cv_flag_text(flag));
+            char what[200];
+            snprintf(what, sizeof what, "%s [%d]", cv_flag_text(flag), flag);
+            edl__fail_message(s, what);
             rc = -1;
             break;
         }
@@ -332,7 +340,7 @@ static int newton(edl_sim *s) {
             int i = s->xoff[ci] + j;
             u[i] = 1.0 / s->nominal[i];
             f[i] = 1.0 / s->nominal[i];
-            c[i] = (s->inst[ci].d->states[j].flags & EDL_STATE_POSITIVE) ? 2.0 : 0.0;
+            c[i] = (s->inst[ci].d->states[j].flags & EDL_STATE_POSITIVE) ? 1.0 : 0.0;
         }
     KINInit(kin, kin_f, x);
     KINSetUserData(kin, s);
