@@ -114,3 +114,6 @@ bench: deps build
 
 clean:
 	rm -rf $(BUILD)
+
+# Further targets (hardening, benchmarks, ...) live in their own fragments.
+include $(wildcard mk/*.mk)
