@@ -68,6 +68,8 @@ struct edl_sim {
     int fail_comp, fail_state; double fail_t; edl_status fail_status;
     edl_sim_stats st;
     long fd_rhs;
+    unsigned char *acc;       /* 1 for EDL_STATE_ACCUMULATOR states */
+    double *x_held;           /* accumulators' values during the steady-state solve */
 };
 
 /* The right-hand side at (t, x): 0 ok, 1 recoverable (DISCARD / non-finite),

@@ -308,9 +308,23 @@ int edl_sim_run(edl_sim *s, double dt_out, double t_end, edl_row_fn row, void *u
 }
 
 /* ---- steady state -------------------------------------------------------------- */
+static int is_accumulator(const edl_sim *s, int i) {
+    for (int c = 0; c < s->nc; c++)
+        if (i >= s->xoff[c] && i < s->xoff[c] + s->nx[c])
+            return (s->inst[c].d->states[i - s->xoff[c]].flags & EDL_STATE_ACCUMULATOR) != 0;
+    return 0;
+}
+
+/* x' = 0 for the dynamic states; accumulators are held at their value
+ * (residual x - x_held) so the Jacobian stays regular. */
 static int kin_f(N_Vector x, N_Vector f, void *user) {
     edl_sim *s = user;
-    return edl__rhs(s, s->t, N_VGetArrayPointer(x), N_VGetArrayPointer(f));
+    const double *xv = N_VGetArrayPointer(x);
+    double *fv = N_VGetArrayPointer(f);
+    int rc = edl__rhs(s, s->t, xv, fv);
+    for (int i = 0; i < s->n; i++)
+        if (s->acc[i]) fv[i] = (xv[i] - s->x_held[i]) / s->nominal[i];
+    return rc;
 }
 
 static int kin_jac(N_Vector x, N_Vector fx, SUNMatrix J, void *user, N_Vector t1, N_Vector t2) {
@@ -323,6 +337,7 @@ static double scaled_residual(edl_sim *s, const double *x, int *worst) {
     double r = 0;
     if (edl__rhs(s, s->t, x, s->tmp1)) return INFINITY;
     for (int i = 0; i < s->n; i++) {
+        if (s->acc[i]) continue;
         double v = fabs(s->tmp1[i]) / s->nominal[i];
         if (!(v <= r)) { r = v; if (worst) *worst = i; }
     }
@@ -331,6 +346,12 @@ static double scaled_residual(edl_sim *s, const double *x, int *worst) {
 
 static int newton(edl_sim *s) {
     if (ensure_linear(s)) return -1;
+    if (!s->acc) {
+        s->acc = calloc((size_t)s->n + 1, 1);
+        for (int i = 0; i < s->n; i++) s->acc[i] = (unsigned char)is_accumulator(s, i);
+        s->x_held = calloc((size_t)s->n + 1, sizeof(double));
+    }
+    memcpy(s->x_held, s->x, (size_t)s->n * sizeof(double));
     void *kin = KINCreate(s->sunctx);
     N_Vector x = N_VNew_Serial(s->n, s->sunctx), us = N_VClone(x), fs = N_VClone(x), cons = N_VClone(x);
     memcpy(N_VGetArrayPointer(x), s->x, s->n * sizeof(double));
@@ -402,7 +423,7 @@ int edl_sim_initialize(edl_sim *s, double t0) {
         edl_logf(s->log, EDL_LOG_ERROR, "no steady state found at t = %g s; residuals |dx/dt|/nominal [1/s] per state:", t0);
         scaled_residual(s, s->x, &worst);
         for (int i = 0; i < s->n; i++)
-            edl_logf(s->log, EDL_LOG_ERROR, "  %-28s %.3e%s", s->state_names[i],
+            if (!s->acc[i]) edl_logf(s->log, EDL_LOG_ERROR, "  %-28s %.3e%s", s->state_names[i],
                      fabs(s->tmp1[i]) / s->nominal[i], i == worst ? "  <- largest" : "");
         memcpy(s->x, x_save, s->n * sizeof(double));
     }

@@ -141,10 +141,14 @@ typedef struct {
     const char *symbol;      /* e.g. "m_O2", "U", "w" */
     const char *unit;
     double nominal;          /* scale for error weights (may be refined in init) */
-    uint32_t flags;          /* EDL_STATE_POSITIVE */
+    uint32_t flags;          /* EDL_STATE_POSITIVE, EDL_STATE_ACCUMULATOR */
     const char *description;
 } edl_state_desc;
-#define EDL_STATE_POSITIVE 1u
+#define EDL_STATE_POSITIVE 1u    /* physically >= 0 (mass, pressure, temperature) */
+/* A bookkeeping integral (mass or energy that left a boundary, work done)
+ * that no derivative depends on: it has no steady state, so the steady-state
+ * solve holds it fixed. */
+#define EDL_STATE_ACCUMULATOR 2u
 
 /* A scalar signal: an input the component reads or an output it computes.
  * Outputs can be aliased in the model file and connected to inputs.  An
