@@ -82,6 +82,9 @@ int edl__rhs(edl_sim *s, double t, const double *x, double *xdot) {
                 for (uint32_t j = 0; j < d->ninputs; j++) u[j] = *s->usrc[c][j];
                 edl_eval ev = {t, x + s->xoff[c], s->ports[c], u, s->y[c], NULL};
                 edl_status st = d->compute_outputs(s->inst[c].self, &ev);
+                /* in a cyclic group only the last pass counts: earlier
+                 * passes may see inputs that are not settled yet */
+                if (pass + 1 < gr->passes && st == EDL_DISCARD) continue;
                 if (st >= EDL_DISCARD) {
                     record_fail(s, c, -1, t, st);
                     if (st > EDL_DISCARD) return -1;
