@@ -1,0 +1,81 @@
+/* volume_core.c — the shared mass/energy balance of the volume components. */
+#include <math.h>
+#include <string.h>
+#include "gasmix.h"
+#include "volume_core.h"
+
+#define T_REF 298.15
+#define T_MIN 50.0   /* outside [T_MIN, T_MAX] a step has overshot: DISCARD */
+#define T_MAX 6000.0
+
+edl_status vol_core_setup(vol_core *c, const edl_host_t *host, void *ctx, const double *rp,
+                          const char *const *sp) {
+    double X[EDL_NSPECIES];
+    c->host = host;
+    c->ctx = ctx;
+    c->V = rp[0];
+    c->T_init = rp[2];
+    if (gm_composition(host, ctx, sp[3], rp[4], rp[5], X)) return EDL_ERROR;
+    edl_gas_props pr;
+    host->gas_props(ctx, rp[2], X, &pr);
+    double m = rp[1] * rp[0] / (pr.R * rp[2]);
+    for (int i = 0; i < EDL_NSPECIES; i++) {
+        c->x0[i] = m * X[i];
+        c->nominal[i] = m; /* trace masses start at 0: scale all by the total */
+    }
+    c->x0[VOL_U] = m * (pr.h - pr.R * rp[2]);
+    c->nominal[VOL_U] = m * (pr.cp - pr.R) * rp[2];
+    return EDL_OK;
+}
+
+edl_status vol_core_thermo(const vol_core *c, const double *x, vol_thermo *th) {
+    double m = 0.0;
+    for (int i = 0; i < EDL_NSPECIES; i++) m += x[i];
+    if (!(m > 0.0) || !isfinite(m) || !isfinite(x[VOL_U])) return EDL_DISCARD;
+    for (int i = 0; i < EDL_NSPECIES; i++) th->X[i] = x[i] / m;
+    double u = x[VOL_U] / m;
+    /* Newton on f(T) = h(T) - R T - u, f' = cp - R = cv, started from the
+     * linearisation about 298.15 K (a pure function of x). */
+    edl_gas_props pr;
+    c->host->gas_props(c->ctx, T_REF, th->X, &pr);
+    double T = T_REF + (u - (pr.h - pr.R * T_REF)) / (pr.cp - pr.R);
+    int converged = 0;
+    for (int k = 0; k < 50 && !converged; k++) {
+        if (!(T > T_MIN && T < T_MAX)) return EDL_DISCARD;
+        c->host->gas_props(c->ctx, T, th->X, &pr);
+        double dT = (pr.h - pr.R * T - u) / (pr.cp - pr.R);
+        T -= dT;
+        converged = fabs(dT) <= 1e-12 * T;
+    }
+    if (!converged || !(T > T_MIN && T < T_MAX)) return EDL_DISCARD;
+    c->host->gas_props(c->ctx, T, th->X, &th->pr);
+    th->m = m;
+    th->T = T;
+    th->rho = m / c->V;
+    th->p = th->rho * th->pr.R * T;
+    return EDL_OK;
+}
+
+void vol_core_node(const vol_thermo *th, edl_gas_state *s) {
+    s->p = th->p;
+    s->T = th->T;
+    s->h = th->pr.h;
+    s->R = th->pr.R;
+    s->cp = th->pr.cp;
+    s->rho = th->rho;
+    memcpy(s->X, th->X, sizeof s->X);
+}
+
+void vol_core_outputs(const vol_thermo *th, double *y) {
+    y[0] = th->p;
+    y[1] = th->T;
+    y[2] = th->m;
+    y[3] = th->rho;
+    y[4] = th->X[EDL_SP_O2];
+    y[5] = th->X[EDL_SP_CO2];
+}
+
+void vol_core_balance(const edl_gas_flow *in, double Q, double *xdot) {
+    for (int i = 0; i < EDL_NSPECIES; i++) xdot[i] = in->WX[i];
+    xdot[VOL_U] = in->H + Q;
+}
