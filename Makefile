@@ -81,7 +81,7 @@ $(BUILD)/test-plugins/%.so: tests/plugins/%.c libedl/include/edl/plugin.h
 
 $(BUILD)/bin/%: cli/%.c $(CLI_COMMON) $(wildcard cli/*.h) $(LIBEDL)
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) -Icli -o $@ $< $(CLI_COMMON) -L$(BUILD)/lib -ledl $(RPATH) -lnlopt -ljansson -lm
+	$(CC) $(CFLAGS) -Icli -o $@ $< $(CLI_COMMON) -L$(BUILD)/lib -ledl $(RPATH) -lnlopt -ljansson $(TOOL_LIBS) -lm
 
 $(BUILD)/bin/%: cli/%.py
 	@mkdir -p $(@D)
@@ -115,5 +115,6 @@ bench: deps build
 clean:
 	rm -rf $(BUILD)
 
-# Further targets (hardening, benchmarks, ...) live in their own fragments.
+# Further targets (hardening, benchmarks, ...) live in their own fragments;
+# a fragment may add libraries to one tool: $(BUILD)/bin/edl-x: TOOL_LIBS := -lfoo
 include $(wildcard mk/*.mk)

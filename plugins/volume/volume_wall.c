@@ -2,8 +2,9 @@
  * heat capacity C_w:
  *   Q_gw = hA_gw (T_w - T_gas)               heat from wall into the gas
  *   dU/dt = H(in) + Q_gw
- *   C_w dT_w/dt = -Q_gw + Q(in at "wall")     wall-surroundings transfer
- * connects at the heat NODE port "wall", which exposes T_w. */
+ *   C_w dT_w/dt = -Q_gw + Q(in at "wall")
+ * Wall-surroundings transfer connects at the heat NODE port "wall", which
+ * exposes T_w; left open, the wall's outer side is insulated (Q = 0). */
 #include "volume_core.h"
 
 typedef struct {
@@ -15,7 +16,8 @@ typedef struct {
 
 static const edl_port_desc ports[] = {
     {"port", EDL_PORT_GAS, EDL_ROLE_NODE, 0, "the gas node held by the volume"},
-    {"wall", EDL_PORT_HEAT, EDL_ROLE_NODE, 0, "the wall (temperature T_w); connect wall-surroundings heat transfer here"},
+    {"wall", EDL_PORT_HEAT, EDL_ROLE_NODE, EDL_PORT_OPTIONAL,
+     "the wall (temperature T_w); connect wall-surroundings heat transfer here (outer side insulated when open)"},
 };
 
 static const edl_param_desc params[] = {
@@ -67,7 +69,7 @@ static edl_status eval_outputs(void *self, const edl_eval *ev) {
     edl_status st = vol_core_thermo(&v->c, ev->x, &th);
     if (st != EDL_OK) return st;
     vol_core_node(&th, ev->ports[0].state);
-    ((edl_heat_state *)ev->ports[1].state)->T = ev->x[IX_TW];
+    if (ev->ports[1].connected) ((edl_heat_state *)ev->ports[1].state)->T = ev->x[IX_TW];
     vol_core_outputs(&th, ev->y);
     ev->y[VOL_NOUTPUTS] = ev->x[IX_TW];
     ev->y[VOL_NOUTPUTS + 1] = v->hA_gw * (ev->x[IX_TW] - th.T);
@@ -81,8 +83,8 @@ static edl_status derivatives(void *self, const edl_eval *ev) {
     if (st != EDL_OK) return st;
     double Q_gw = v->hA_gw * (ev->x[IX_TW] - th.T);
     vol_core_balance(ev->ports[0].flow, Q_gw, ev->xdot);
-    const edl_heat_flow *wall = ev->ports[1].flow;
-    ev->xdot[IX_TW] = (wall->Q - Q_gw) / v->C_w;
+    double Q_wall = ev->ports[1].connected ? ((const edl_heat_flow *)ev->ports[1].flow)->Q : 0.0;
+    ev->xdot[IX_TW] = (Q_wall - Q_gw) / v->C_w;
     return EDL_OK;
 }
 
