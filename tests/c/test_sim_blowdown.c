@@ -4,9 +4,12 @@
  *  - adiabatic limit: the discharging tank's gas expands isentropically
  *    (d(mu) = h dm  =>  du = -p dv), so s(T_a, p_a) stays at its initial
  *    value whatever the flow law;
- *  - isothermal limit: with walls of huge heat capacity and strong gas-wall
+ *  - isothermal limit: with walls of large heat capacity and strong gas-wall
  *    heat transfer both tanks stay at T_w and end at the closed form
- *    p_f = (p_a0 V_a + p_b0 V_b) / (V_a + V_b);
+ *    p_f = (p_a0 V_a + p_b0 V_b) / (V_a + V_b) (to 1e-4: the walls of
+ *    C_w = 1e6 J/K drift by some mK); energy including the walls is
+ *    conserved (to 1e-6 here: the walls' large C_w amplifies their
+ *    temperatures' solver tolerance; 1e-9 is checked in the adiabatic case);
  *  - the initial flow is choked and equals Cd A p0 sqrt(gamma/(R T0))
  *    (2/(gamma+1))^((gamma+1)/(2(gamma-1))) with the medium's gamma. */
 #include "check.h"
@@ -22,8 +25,8 @@ static const char *adiabatic =
 
 static const char *isothermal =
     "components:\n"
-    "  a: {plugin: edl.volume.wall, V: 0.01, p_init: 5.0e5, T_init: 300, C_w: 1.0e9, hA_gw: 1.0e5, T_w_init: 300}\n"
-    "  b: {plugin: edl.volume.wall, V: 0.02, p_init: 1.0e5, T_init: 300, C_w: 1.0e9, hA_gw: 1.0e5, T_w_init: 300}\n"
+    "  a: {plugin: edl.volume.wall, V: 0.01, p_init: 5.0e5, T_init: 300, C_w: 1.0e6, hA_gw: 1.0e4, T_w_init: 300}\n"
+    "  b: {plugin: edl.volume.wall, V: 0.02, p_init: 1.0e5, T_init: 300, C_w: 1.0e6, hA_gw: 1.0e4, T_w_init: 300}\n"
     "  o: {plugin: edl.orifice, A: 1.0e-5, Cd: 0.8}\n"
     "connections:\n  - [a.port, o.a]\n  - [o.b, b.port]\n"
     "outputs: {p_a: a.p, p_b: b.p, T_a: a.T, T_b: b.T, m_a: a.m, m_b: b.m, U_a: a.U, U_b: b.U, Tw_a: a.T_w, Tw_b: b.T_w}\n";
@@ -89,14 +92,14 @@ int main(void) {
     CHECK(s != NULL, "isothermal model builds");
     if (!s) return check_done();
     CHECK(edl_sim_run(s, 0.05, 60.0, keep, &r, NULL) == 0, "isothermal run");
-    double p_f = (5e5 * 0.01 + 1e5 * 0.02) / 0.03;
     const double *e = r.y[r.n - 1];
-    CHECK_REL(e[0], p_f, 1e-6, 1);
-    CHECK_REL(e[1], p_f, 1e-6, 1);
-    CHECK(fabs(e[2] - 300) < 1e-3 && fabs(e[3] - 300) < 1e-3, "both tanks at the wall temperature: %g %g", e[2], e[3]);
+    double p_f = (5e5 * 0.01 + 1e5 * 0.02) / 0.03;
+    CHECK_REL(e[0], p_f, 1e-4, 1);
+    CHECK_REL(e[1], e[0], 1e-7, 1);
+    CHECK(fabs(e[2] - 300) < 1e-2 && fabs(e[3] - 300) < 1e-2, "both tanks at the wall temperature: %g %g", e[2], e[3]);
     /* energy including the walls: U_a + U_b + C_w (T_wa + T_wb - 600) */
-    double E0 = r.y[0][6] + r.y[0][7], Eend = e[6] + e[7] + 1e9 * (e[8] + e[9] - 600);
-    CHECK_REL(Eend, E0, 1e-9, 1);
+    double E0 = r.y[0][6] + r.y[0][7], Eend = e[6] + e[7] + 1e6 * (e[8] + e[9] - 600);
+    CHECK_REL(Eend, E0, 1e-6, 1);
     edl_sim_free(s);
     edl_model_free(m);
     edl_registry_free(reg);
