@@ -123,7 +123,7 @@ char *edl_strdup(const char *s) {
 
 char *edl_path_join(const char *dir, const char *rel) {
     if (!rel) return NULL;
-    if (rel[0] == '/' || !dir || !dir[0]) return edl_strdup(rel);
+    if (!rel[0] || rel[0] == '/' || !dir || !dir[0]) return edl_strdup(rel); /* "" stays "no file" */
     size_t n = strlen(dir) + strlen(rel) + 2;
     char *p = malloc(n);
     if (p) snprintf(p, n, "%s/%s", dir, rel);
