@@ -16,7 +16,7 @@ PY      := $(VENV)/bin/python
 # Debian packages the project needs (checked by make deps).
 APT_PKGS := build-essential pkg-config libsundials-dev libsuitesparse-dev libnlopt-dev \
             libyaml-dev libjansson-dev python3-venv python3-dev valgrind clang iproute2
-PY_PKGS  := numpy pandas matplotlib python-can cantools pytest dask distributed
+PY_REQS  := bindings/python/requirements.txt
 
 CORE_SRC := $(wildcard libedl/src/*.c)
 CORE_OBJ := $(patsubst libedl/src/%.c,$(BUILD)/obj/libedl/%.o,$(CORE_SRC))
@@ -52,9 +52,9 @@ deps-apt:
 	  if [ "$$(id -u)" != 0 ]; then echo "deps: need root to apt-get install$$missing" >&2; exit 1; fi; \
 	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $$missing; \
 	fi
-$(VENV)/.stamp: Makefile
+$(VENV)/.stamp: $(PY_REQS)
 	@test -x $(PY) || /usr/bin/python3 -m venv $(VENV)
-	$(PY) -m pip install -q --upgrade $(PY_PKGS)
+	$(PY) -m pip install -q -r $(PY_REQS)
 	@touch $@
 deps-py: deps-apt $(VENV)/.stamp
 
