@@ -15,8 +15,8 @@
  * Reverse flow (W < 0, from the map's extrapolation, e.g. PI_c above the
  * map in surge) takes the gas from "out" and applies the same enthalpy
  * change backwards (h delivered to "in" = h_out,node - dh), continuous
- * through W = 0.  No map values are changed: eta_is below eta_min (linear
- * extrapolation) is floored at eta_min; above 1 capped at 1. */
+ * through W = 0.  Where a map extrapolates linearly, eta_is is floored at
+ * eta_min and capped at 1 (inside the map the values are used as read). */
 #include <math.h>
 #include "isentropic.h"
 #include "map_scan.h"
