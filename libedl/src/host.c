@@ -49,6 +49,24 @@ static edl_table *host_table_load(void *ctx, const char *path) {
     return t;
 }
 
+static void host_table_extent(const edl_table *t, edl_table_extent *e) {
+    int nx = edl_table_nx(t), ny = edl_table_ny(t), nz = edl_table_dims(t) == 2 ? nx * ny : nx;
+    const double *x = edl_table_x(t), *z = edl_table_z(t);
+    e->dims = edl_table_dims(t);
+    e->x_min = x[0];
+    e->x_max = x[nx - 1];
+    e->y_min = e->y_max = 0.0;
+    if (e->dims == 2) {
+        e->y_min = edl_table_y(t)[0];
+        e->y_max = edl_table_y(t)[ny - 1];
+    }
+    e->z_min = e->z_max = z[0];
+    for (int i = 1; i < nz; i++) {
+        if (z[i] < e->z_min) e->z_min = z[i];
+        if (z[i] > e->z_max) e->z_max = z[i];
+    }
+}
+
 static void *host_alloc(size_t n) { return calloc(1, n ? n : 1); }
 static void host_free(void *p) { free(p); }
 
@@ -56,7 +74,7 @@ const edl_host_t edl_host_table = {
     sizeof(edl_host_t), EDL_ABI_MAJOR, EDL_ABI_MINOR,
     host_log, host_gas_props, host_gas_T_from_h, host_gas_s,
     host_table_load, edl_table_dims, edl_table_eval1, edl_table_eval2,
-    host_alloc, host_free,
+    host_alloc, host_free, host_table_extent,
 };
 
 void edl_hostctx_init(edl_hostctx *c, const char *name, const char *file, int line,

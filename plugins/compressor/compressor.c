@@ -19,7 +19,6 @@
  * eta_min and capped at 1 (inside the map the values are used as read). */
 #include <math.h>
 #include "isentropic.h"
-#include "map_scan.h"
 
 #define PI_ 3.14159265358979323846
 
@@ -34,7 +33,7 @@ typedef struct {
     const edl_host_t *host;
     void *ctx;
     const edl_table *map_W, *map_eta;
-    map_extent ext_W;
+    edl_table_extent ext_W;
     double T_ref, p_ref, eta_min, w_min;
 } compressor;
 
@@ -76,7 +75,7 @@ static const edl_signal_desc outputs_desc[] = {
 };
 
 static const edl_table *load_map(compressor *s, const char *param, const char *path,
-                                 map_extent *ext) {
+                                 edl_table_extent *ext) {
     const edl_table *t = s->host->table_load(s->ctx, path);
     if (!t) return NULL;
     if (s->host->table_dims(t) != 2) {
@@ -84,13 +83,14 @@ static const edl_table *load_map(compressor *s, const char *param, const char *p
                      path);
         return NULL;
     }
-    return map_scan(s->host, s->ctx, param, path, ext) == 0 ? t : NULL;
+    s->host->table_extent(t, ext);
+    return t;
 }
 
 static edl_status setup(void *self, const edl_host_t *host, void *host_ctx,
                         const double *rp, const char *const *sp) {
     compressor *s = self;
-    map_extent ext_eta;
+    edl_table_extent ext_eta;
     s->host = host;
     s->ctx = host_ctx;
     s->T_ref = rp[P_T_REF];

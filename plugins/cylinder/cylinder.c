@@ -23,7 +23,6 @@
 #include <math.h>
 #include <string.h>
 #include "combustion.h"
-#include "map_scan.h"
 
 #define PI_ 3.14159265358979323846
 #define LAMBDA_CAP 1e6 /* lambda (lambda_inv) reported without fuel (air) */
@@ -113,7 +112,7 @@ static const edl_signal_desc outputs_desc[] = {
 
 static const edl_table *load_map(cylinder *s, const char *param, const char *path, int dims,
                                  double z_lo, double z_hi, int lo_open) {
-    map_extent ext;
+    edl_table_extent ext;
     const edl_table *t = s->host->table_load(s->ctx, path);
     if (!t) return NULL;
     if (s->host->table_dims(t) != dims) {
@@ -121,7 +120,7 @@ static const edl_table *load_map(cylinder *s, const char *param, const char *pat
                      path, dims);
         return NULL;
     }
-    if (map_scan(s->host, s->ctx, param, path, &ext) != 0) return NULL;
+    s->host->table_extent(t, &ext);
     if (ext.z_min < z_lo || (lo_open && ext.z_min == z_lo) || ext.z_max > z_hi) {
         s->host->log(s->ctx, EDL_LOG_ERROR,
                      "parameter '%s': values must lie in %s%g, %g], the map holds [%g, %g]",

@@ -1,7 +1,6 @@
 /* effectiveness — constant or mapped heat-exchanger effectiveness (hx.h). */
 #include <string.h>
 #include "hx.h"
-#include "map_scan.h"
 
 int hx_eps_setup(hx_eps *e, const edl_host_t *host, void *ctx, const double *rp,
                  const char *const *sp, int i0) {
@@ -14,7 +13,7 @@ int hx_eps_setup(hx_eps *e, const edl_host_t *host, void *ctx, const double *rp,
                   model);
         return -1;
     }
-    map_extent ext;
+    edl_table_extent ext;
     const char *path = sp[i0 + EPS_MAP];
     e->map = host->table_load(ctx, path);
     if (!e->map) return -1;
@@ -22,7 +21,7 @@ int hx_eps_setup(hx_eps *e, const edl_host_t *host, void *ctx, const double *rp,
         host->log(ctx, EDL_LOG_ERROR, "parameter 'map_eps': '%s' is not a 2-D map", path);
         return -1;
     }
-    if (map_scan(host, ctx, "map_eps", path, &ext) != 0) return -1;
+    host->table_extent(e->map, &ext);
     if (ext.z_min < 0.0 || ext.z_max > 1.0) {
         host->log(ctx, EDL_LOG_ERROR,
                   "parameter 'map_eps': effectiveness must lie in [0, 1], the map holds [%g, %g]",

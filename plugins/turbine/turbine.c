@@ -20,7 +20,6 @@
 #include <math.h>
 #include <stdio.h>
 #include "isentropic.h"
-#include "map_scan.h"
 
 #define PI_ 3.14159265358979323846
 #define NPOS 6
@@ -111,7 +110,7 @@ static const edl_signal_desc outputs_desc[] = {
 };
 
 static edl_status load_map(turbine *s, const char *kind, int k, const char *path,
-                           const edl_table **t, map_extent *ext) {
+                           const edl_table **t, edl_table_extent *ext) {
     char name[32];
     snprintf(name, sizeof name, "map_%s_%d", kind, k + 1);
     *t = s->host->table_load(s->ctx, path);
@@ -120,7 +119,8 @@ static edl_status load_map(turbine *s, const char *kind, int k, const char *path
         s->host->log(s->ctx, EDL_LOG_ERROR, "parameter '%s': '%s' is not a 2-D map", name, path);
         return EDL_ERROR;
     }
-    return map_scan(s->host, s->ctx, name, path, ext) == 0 ? EDL_OK : EDL_ERROR;
+    s->host->table_extent(*t, ext);
+    return EDL_OK;
 }
 
 static edl_status setup(void *self, const edl_host_t *host, void *host_ctx,
@@ -151,7 +151,7 @@ static edl_status setup(void *self, const edl_host_t *host, void *host_ctx,
                       k + 1, u, k, s->u[k - 1]);
             return EDL_ERROR;
         }
-        map_extent ext;
+        edl_table_extent ext;
         if (load_map(s, "flow", k, sp[P_MAP_FLOW_1 + k], &s->flow[k], &ext) != EDL_OK ||
             load_map(s, "eta", k, sp[P_MAP_ETA_1 + k], &s->eta[k], &ext) != EDL_OK)
             return EDL_ERROR;

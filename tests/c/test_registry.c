@@ -22,7 +22,7 @@ int main(void) {
     int bad = edl_registry_load_dir(r, "build/test-plugins");
     CHECK(edl_registry_find(r, "test.good_decay") != NULL, "the valid plugin was loaded");
     CHECK(edl_registry_find(r, "test.fault_nan") != NULL, "fault_nan loaded");
-    CHECK(find_msg("abi_major2.so", "built for EDL ABI 2.0, this host speaks 1.0"), "major refused: %s", msgs[0]);
+    CHECK(find_msg("abi_major2.so", "built for EDL ABI 2.0, this host speaks 1.1"), "major refused: %s", msgs[0]);
     CHECK(find_msg("abi_newer_minor.so", "built for EDL ABI 1.99"), "newer minor refused");
     CHECK(find_msg("missing_symbol.so", "missing symbol 'edl_plugin_entry'"), "missing symbol refused");
     CHECK(find_msg("bad_unit.so", "parameter 'tau' has no unit"), "missing unit refused");

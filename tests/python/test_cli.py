@@ -142,7 +142,7 @@ def test_discard_makes_solver_retry(tmp_path):
 def test_other_abi_is_refused_with_one_line():
     p = run_tool("edl-inspect", "--list", env={"EDL_PLUGIN_PATH": str(BUILD / "test-plugins")})
     lines = [l for l in p.stderr.splitlines() if "abi_major2.so" in l]
-    assert len(lines) == 1 and "built for EDL ABI 2.0, this host speaks 1.0" in lines[0]
+    assert len(lines) == 1 and "built for EDL ABI 2.0, this host speaks 1.1" in lines[0]
     assert "test.good_decay" in p.stdout  # loading went on
 
 

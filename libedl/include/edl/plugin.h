@@ -39,7 +39,7 @@ extern "C" {
 /* ABI version.  A host refuses a plugin of another major, or of a newer
  * minor than its own.  Minor increments only add fields at struct ends. */
 #define EDL_ABI_MAJOR 1
-#define EDL_ABI_MINOR 0
+#define EDL_ABI_MINOR 1
 
 /* ---- status codes (FMI 3) -------------------------------------------- */
 typedef enum {
@@ -218,7 +218,11 @@ struct edl_component_desc {
      * long; nominal preset from the descriptor).  May be NULL if nstates==0. */
     edl_status (*initial_state)(void *self, double *x0, double *nominal);
     /* Compute the NODE potentials (non-feedthrough components), FLOW-port
-     * flows and the outputs.  Pure in (t, x, inputs). */
+     * flows and the outputs.  Pure in (t, x, inputs).  An output that needs
+     * the summed flows at the component's NODE ports (the net torque on an
+     * inertia, the heat into a block) may instead be written in
+     * compute_derivatives(); such an output must not feed another
+     * component's input (it is not available yet in the outputs phase). */
     edl_status (*compute_outputs)(void *self, const edl_eval *ev);
     /* Compute xdot.  Called after every component's outputs(), with the
      * summed flows available at NODE ports.  NULL if nstates == 0. */
@@ -241,6 +245,15 @@ struct edl_component_desc {
 typedef struct edl_table edl_table;   /* a 1-D or 2-D map, host-owned */
 
 typedef enum { EDL_LOG_DEBUG = 0, EDL_LOG_INFO, EDL_LOG_WARNING, EDL_LOG_ERROR } edl_log_level;
+
+/* The extent of a loaded table: axis ranges and the range of its values
+ * (ABI 1.1).  For a 1-D table y_min = y_max = 0. */
+typedef struct {
+    int dims;             /* 1 or 2 */
+    double x_min, x_max;  /* first axis (the rows) */
+    double y_min, y_max;  /* second axis (the header cells), 2-D only */
+    double z_min, z_max;  /* values */
+} edl_table_extent;
 
 /* Properties of the model's gas medium at (T, X); X of length EDL_NSPECIES. */
 typedef struct {
@@ -277,6 +290,10 @@ struct edl_host {
      * host->free in teardown). */
     void *(*alloc)(size_t n);
     void (*free)(void *p);
+
+    /* ABI 1.1: axis and value ranges of a table (e.g. to report leaving a
+     * map or to refuse values outside physical bounds).  Thread-safe. */
+    void (*table_extent)(const edl_table *t, edl_table_extent *out);
 };
 
 /* ---- the one exported symbol ------------------------------------------ */
