@@ -262,6 +262,7 @@ static void parse_inputs(ctx_t *c, edl_model *m, yaml_node_t *map) {
         model_input *in = &m->inputs[m->ninputs++];
         in->name = edl_strdup(scalar(kn));
         in->line = line_of(kn);
+        in->scale = 1.0;
         if (strcmp(in->name, "time") == 0) ERR(c, in->line, "'time' cannot be an input name");
         if (scalar(vn)) add_target(c, m, in, scalar(vn), line_of(vn));
         else if (vn && vn->type == YAML_SEQUENCE_NODE) {
@@ -279,9 +280,15 @@ static void parse_inputs(ctx_t *c, edl_model *m, yaml_node_t *map) {
                 } else if (key && strcmp(key, "default") == 0) {
                     if (parse_real(scalar(v), &in->def)) ERR(c, line_of(v), "input '%s': default must be a number", in->name);
                     else in->has_def = 1;
+                } else if (key && (strcmp(key, "scale") == 0 || strcmp(key, "offset") == 0)) {
+                    double x;
+                    if (parse_real(scalar(v), &x))
+                        ERR(c, line_of(v), "input '%s': %s must be a number", in->name, key);
+                    else if (key[0] == 's') in->scale = x;
+                    else in->offset = x;
                 } else if (key && strcmp(key, "unit") == 0) {
                     /* documentation only */
-                } else ERR(c, line_of(node(c, q->key)), "input '%s': expected 'to', 'default' or 'unit'", in->name);
+                } else ERR(c, line_of(node(c, q->key)), "input '%s': expected 'to', 'default', 'scale', 'offset' or 'unit'", in->name);
             }
         } else ERR(c, line_of(vn), "input '%s': expected a target 'component.input'", in->name);
         if (in->n == 0) ERR(c, in->line, "input '%s' feeds nothing", in->name);
@@ -594,6 +601,8 @@ int edl_model_write(const edl_model *m, const char *path, edl_log *log) {
         }
         fprintf(f, "]\n");
         if (m->inputs[i].has_def) fprintf(f, "    default: %.17g\n", m->inputs[i].def);
+        if (m->inputs[i].scale != 1.0) fprintf(f, "    scale: %.17g\n", m->inputs[i].scale);
+        if (m->inputs[i].offset != 0.0) fprintf(f, "    offset: %.17g\n", m->inputs[i].offset);
     }
     if (m->noutputs) fprintf(f, "\noutputs:\n");
     for (int i = 0; i < m->noutputs; i++) {

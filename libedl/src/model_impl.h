@@ -33,7 +33,8 @@ typedef struct {
     int n;
     model_end *to;   /* component inputs fed */
     int has_def;
-    double def;
+    double def;      /* in the input's own unit (before scale/offset) */
+    double scale, offset; /* value seen by the components: scale*u + offset */
     int line;
 } model_input;
 

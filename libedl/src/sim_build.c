@@ -298,12 +298,13 @@ static int wire(edl_sim *s, edges *reads, edges *nodeflows) {
         }
     }
     s->in_val = calloc(m->ninputs + 1, sizeof(double));
+    s->in_comp = calloc(m->ninputs + 1, sizeof(double));
     s->in_col = malloc((m->ninputs + 1) * sizeof(int));
     for (int i = 0; i < m->ninputs; i++) {
         s->in_col[i] = -1;
         s->in_val[i] = m->inputs[i].has_def ? m->inputs[i].def : NAN;
         for (int j = 0; j < m->inputs[i].n; j++)
-            s->usrc[m->inputs[i].to[j].comp][m->inputs[i].to[j].index] = &s->in_val[i];
+            s->usrc[m->inputs[i].to[j].comp][m->inputs[i].to[j].index] = &s->in_comp[i];
     }
     s->out_src = calloc(m->noutputs + 1, sizeof(double *));
     s->out_val = calloc(m->noutputs + 1, sizeof(double));
@@ -437,7 +438,7 @@ void edl_sim_free(edl_sim *s) {
     free(s->x); free(s->nominal); free(s->xdot); free(s->tmp1); free(s->tmp2); free(s->tmp3); free(s->tmp4);
     free(s->ports); free(s->u); free(s->y); free(s->usrc); free(s->udef); free(s->buf);
     free(s->nodes); free(s->order); free(s->groups); free(s->with_states); free(s->with_step);
-    free(s->in_val); free(s->in_col); free(s->out_src); free(s->out_val);
+    free(s->in_val); free(s->in_comp); free(s->in_col); free(s->out_src); free(s->out_val);
     free(s->colptr); free(s->rowind); free(s->sun_colptr); free(s->sun_rowind); free(s->color); free(s->color_start); free(s->color_cols);
     free(s->k1); free(s->k2); free(s->xs); free(s->acc); free(s->x_held);
     free(s);

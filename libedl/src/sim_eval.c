@@ -7,9 +7,14 @@
 #include "sim_impl.h"
 
 /* Piecewise-linear inputs from the bound cycle (held outside its range). */
+static void apply_scale(edl_sim *s) {
+    for (int i = 0; i < s->m->ninputs; i++)
+        s->in_comp[i] = s->m->inputs[i].scale * s->in_val[i] + s->m->inputs[i].offset;
+}
+
 void edl__inputs_at(edl_sim *s, double t) {
     const edl_csv *c = s->cycle;
-    if (!c) return;
+    if (!c) { apply_scale(s); return; }
     int nr = edl_csv_nrows(c);
     const double *tt = edl_csv_col(c, 0);
     int r = s->cyc_row;
@@ -30,6 +35,7 @@ void edl__inputs_at(edl_sim *s, double t) {
         const double *v = edl_csv_col(c, col);
         s->in_val[i] = nr >= 2 ? v[r] + w * (v[r + 1] - v[r]) : v[0];
     }
+    apply_scale(s);
 }
 
 static void record_fail(edl_sim *s, int comp, int state, double t, edl_status st) {

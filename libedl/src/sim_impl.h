@@ -44,7 +44,8 @@ struct edl_sim {
     int *with_states, nwith_states;
     int *with_step, nwith_step;
     /* model inputs */
-    double *in_val;
+    double *in_val;           /* model inputs in their own units */
+    double *in_comp;          /* as the components see them: scale*in_val + offset */
     const edl_csv *cycle;
     int *in_col; int cyc_row;
     /* model outputs */
