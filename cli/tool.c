@@ -2,6 +2,7 @@
 #include <signal.h>
 #include <stdarg.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include "tool.h"
 
@@ -21,6 +22,8 @@ void tool_catch_signals(void) {
 }
 
 edl_registry *tool_registry(void) {
+    const char *v = getenv("EDL_VERBOSE"); /* any value: INFO and DEBUG lines too */
+    verbose = v && *v;
     edl_registry *r = edl_registry_create(&tool_log);
     if (r) edl_registry_load_default(r);
     return r;

@@ -62,7 +62,7 @@ static void free_model_parts(edl_model *m) {
     free(m->nodes);
     for (int i = 0; i < m->ninputs; i++) { free(m->inputs[i].name); free(m->inputs[i].to); }
     free(m->inputs);
-    for (int i = 0; i < m->noutputs; i++) free(m->outputs[i].name);
+    for (int i = 0; i < m->noutputs; i++) { free(m->outputs[i].name); free(m->outputs[i].target); }
     free(m->outputs);
     free(m->initial);
 }
@@ -159,6 +159,10 @@ static void parse_components(ctx_t *c, edl_model *m, yaml_node_t *map) {
         for (yaml_node_pair_t *q = vn->data.mapping.pairs.start; q < vn->data.mapping.pairs.top; q++) {
             const char *sym = scalar(node(c, q->key));
             if (!sym) { ERR(c, line_of(node(c, q->key)), "expected a parameter name"); continue; }
+            for (yaml_node_pair_t *e = vn->data.mapping.pairs.start; e < q; e++)
+                if (scalar(node(c, e->key)) && strcmp(scalar(node(c, e->key)), sym) == 0)
+                    ERR(c, line_of(node(c, q->key)), "component '%s': '%s' given twice (first on line %d)", name,
+                        sym, line_of(node(c, e->key)));
             if (strcmp(sym, "plugin") == 0) continue;
             set_param_value(c, m, k, sym, node(c, q->value));
         }
@@ -322,6 +326,7 @@ static void parse_outputs(ctx_t *c, edl_model *m, yaml_node_t *map) {
             if (strcmp(m->outputs[i].name, scalar(kn)) == 0) ERR(c, line_of(kn), "output '%s' defined twice", scalar(kn));
         o.name = edl_strdup(scalar(kn));
         o.line = line_of(kn);
+        o.target = edl_strdup(scalar(vn));
         m->outputs[m->noutputs++] = o;
     }
 }
@@ -408,6 +413,10 @@ edl_model *edl_model_parse(const char *text, size_t len, const char *name, const
             const char *k = scalar(node(&c, pr->key));
             yaml_node_t *v = node(&c, pr->value);
             int found = 0;
+            for (yaml_node_pair_t *e = root->data.mapping.pairs.start; e < pr; e++)
+                if (k && scalar(node(&c, e->key)) && strcmp(scalar(node(&c, e->key)), k) == 0)
+                    ERR(&c, line_of(node(&c, pr->key)), "section '%s' given twice (first on line %d)", k,
+                        line_of(node(&c, e->key)));
             for (int i = 0; keys[i]; i++) if (k && strcmp(k, keys[i]) == 0) { sec[i] = v; found = 1; }
             if (found) continue;
             if (k && strcmp(k, "name") == 0 && scalar(v)) { free(m->name); m->name = edl_strdup(scalar(v)); }
@@ -415,7 +424,10 @@ edl_model *edl_model_parse(const char *text, size_t len, const char *name, const
                 if (strcmp(scalar(v), "nasa7") == 0) m->medium_kind = EDL_MEDIUM_NASA7;
                 else if (strcmp(scalar(v), "linear_cp") == 0) m->medium_kind = EDL_MEDIUM_LINEAR_CP;
                 else ERR(&c, line_of(v), "medium: expected 'nasa7' or 'linear_cp', got '%s'", scalar(v));
-            } else if (k && strcmp(k, "thermo") == 0 && scalar(v)) m->thermo_path = edl_path_join(m->base_dir, scalar(v));
+            } else if (k && strcmp(k, "thermo") == 0 && scalar(v)) {
+                m->thermo_path = edl_path_join(m->base_dir, scalar(v));
+                m->thermo_given = 1;
+            }
             else if (k && strcmp(k, "description") == 0) { /* free text */ }
             else ERR(&c, line_of(node(&c, pr->key)), "unknown section '%s' (expected name, description, medium, thermo, components, connections, inputs, outputs, initial)", k ? k : "?");
         }
@@ -538,6 +550,15 @@ int edl_model_find_output(const edl_model *m, const char *name) {
     return -1;
 }
 
+const char *edl_model_output_target(const edl_model *m, int i) { return m->outputs[i].target; }
+
+const char *edl_model_output_unit(const edl_model *m, int i) {
+    const model_output *o = &m->outputs[i];
+    const edl_component_desc *d = m->comps[o->comp].d;
+    return o->kind == REF_OUTPUT ? d->outputs[o->index].unit
+         : o->kind == REF_STATE ? d->states[o->index].unit : d->inputs[o->index].unit;
+}
+
 int edl_model_set_initial(edl_model *m, const char *path, double v) {
     const char *sym;
     int ci = split_ref(m, path, &sym);
@@ -572,7 +593,8 @@ int edl_model_write(const edl_model *m, const char *path, edl_log *log) {
     }
     fprintf(f, "# written by libedl from %s\nname: %s\nmedium: %s\n", m->file, m->name,
             m->medium_kind == EDL_MEDIUM_LINEAR_CP ? "linear_cp" : "nasa7");
-    fprintf(f, "thermo: %s\n\ncomponents:\n", m->thermo_path);
+    if (m->thermo_given) fprintf(f, "thermo: %s\n", m->thermo_path);
+    fprintf(f, "\ncomponents:\n");
     for (int i = 0; i < m->ncomps; i++) {
         const model_comp *k = &m->comps[i];
         fprintf(f, "  %s:\n    plugin: %s\n", k->name, k->d->id);

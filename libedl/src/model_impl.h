@@ -45,6 +45,7 @@ typedef struct {
     int comp, index;
     ref_kind kind;
     int line;
+    char *target;    /* "component.symbol" */
 } model_output;
 
 typedef struct { int comp, state; double value; } model_initial;
@@ -55,6 +56,7 @@ struct edl_model {
     edl_medium *medium;
     edl_medium_kind medium_kind;
     char *thermo_path;
+    int thermo_given;         /* 'thermo:' was in the file (else the shipped data) */
     model_comp *comps; int ncomps;
     model_node *nodes; int nnodes;
     model_input *inputs; int ninputs;

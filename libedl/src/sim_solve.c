@@ -81,6 +81,10 @@ static int start_cvode(edl_sim *s) {
     CVodeSetMaxNumSteps(s->cvode, 500000);
     CVodeSetMaxErrTestFails(s->cvode, 20);
     CVodeSetMaxConvFails(s->cvode, 20);
+    /* No engine model needs steps below a nanosecond; without a floor the
+     * solver can creep towards a point it cannot pass (a component failing
+     * from t* on) in ever smaller accepted steps instead of failing. */
+    CVodeSetMinStep(s->cvode, 1e-9);
     if (s->o.max_step > 0) CVodeSetMaxStep(s->cvode, s->o.max_step);
     return 0;
 }
@@ -114,7 +118,7 @@ static double next_breakpoint(const edl_sim *s, double t) {
     int nr = edl_csv_nrows(s->cycle);
     int r = s->cyc_row;
     while (r > 0 && tt[r] > t) r--;
-    while (r < nr && tt[r] <= t * (1 + 1e-15) + 1e-300) r++;
+    while (r < nr && tt[r] <= t + 1e-13 * (1.0 + fabs(t))) r++; /* rows at t (to rounding) are behind */
     return r < nr ? tt[r] : INFINITY;
 }
 
@@ -231,7 +235,9 @@ static int emit_rows_upto(edl_sim *s, double t_reached, out_ctl *oc, N_Vector tm
     return 0;
 }
 
-static int integrate(edl_sim *s, double t_end, out_ctl *oc) {
+/* Returns 0 at t_end, 1 when *stop_flag was raised (polled after every
+ * step; rows up to the current time are out), -1 on failure. */
+static int integrate(edl_sim *s, double t_end, out_ctl *oc, volatile int *stop_flag) {
     if (start(s)) return -1;
     N_Vector tmp = N_VClone(s->yv);
     int rc = 0;
@@ -241,6 +247,7 @@ static int integrate(edl_sim *s, double t_end, out_ctl *oc) {
             double hh = fmin(h, t_end - s->t);
             if (fixed_step(s, hh)) { edl__fail_message(s, "fixed-step integration failed"); rc = -1; break; }
             if (emit_rows_upto(s, s->t, oc, tmp)) { rc = -1; break; }
+            if (stop_flag && *stop_flag) { rc = 1; break; }
         }
         N_VDestroy(tmp);
         return rc;
@@ -265,6 +272,7 @@ static int integrate(edl_sim *s, double t_end, out_ctl *oc) {
         step_completed(s, s->t, s->x);
         if (emit_rows_upto(s, s->t, oc, tmp)) { rc = -1; break; }
         if (flag == CV_TSTOP_RETURN && stop >= t_end) break;
+        if (stop_flag && *stop_flag) { rc = 1; break; }
     }
     update_stats(s);
     N_VDestroy(tmp);
@@ -274,7 +282,7 @@ static int integrate(edl_sim *s, double t_end, out_ctl *oc) {
 int edl_sim_advance(edl_sim *s, double t) {
     if (!(t > s->t)) return 0;
     double w0 = now_s();
-    int rc = integrate(s, t, NULL);
+    int rc = integrate(s, t, NULL, NULL);
     s->st.wall_time_s += now_s() - w0;
     s->st.sim_time_s = s->t;
     return rc;
@@ -295,13 +303,8 @@ int edl_sim_run(edl_sim *s, double dt_out, double t_end, edl_row_fn row, void *u
     N_Vector tmp = N_VClone(s->yv);
     rc = emit_rows_upto(s, t0, &oc, tmp);
     N_VDestroy(tmp);
-    /* integrate in chunks of one output interval so the stop flag is polled */
-    while (!rc && s->t < t_end - 1e-12 * (fabs(t_end) + 1)) {
-        if (stop_flag && *stop_flag) { rc = 1; break; }
-        double chunk = s->t + dt_out;
-        if (chunk > t_end) chunk = t_end;
-        rc = integrate(s, chunk, &oc);
-    }
+    if (!rc && stop_flag && *stop_flag) rc = 1;
+    if (!rc && s->t < t_end - 1e-12 * (fabs(t_end) + 1)) rc = integrate(s, t_end, &oc, stop_flag);
     s->st.wall_time_s += now_s() - w0;
     s->st.sim_time_s = s->t - t0;
     return rc;
@@ -327,9 +330,18 @@ static int kin_f(N_Vector x, N_Vector f, void *user) {
     return rc;
 }
 
+/* The Jacobian of kin_f: the ODE's, with the accumulator rows replaced by
+ * those of x - x_held. */
 static int kin_jac(N_Vector x, N_Vector fx, SUNMatrix J, void *user, N_Vector t1, N_Vector t2) {
     edl_sim *s = user;
-    return fill_jac(s, s->t, N_VGetArrayPointer(x), N_VGetArrayPointer(fx), J);
+    double *f0 = s->tmp1;
+    int rc = edl__rhs(s, s->t, N_VGetArrayPointer(x), f0);
+    if (!rc) rc = fill_jac(s, s->t, N_VGetArrayPointer(x), f0, J);
+    double *vals = SUNSparseMatrix_Data(J);
+    for (int j = 0; j < s->n; j++)
+        for (int k = s->colptr[j]; k < s->colptr[j + 1]; k++)
+            if (s->acc[s->rowind[k]]) vals[k] = s->rowind[k] == j ? 1.0 / s->nominal[j] : 0.0;
+    return rc;
 }
 
 /* max_i |f_i| * 1 s / nominal_i: the derivative in nominal scales per second */
@@ -384,6 +396,7 @@ static int newton(edl_sim *s) {
 
 int edl_sim_initialize(edl_sim *s, double t0) {
     s->t = t0;
+    s->started = 0; /* the next integration restarts the solver at (t0, x) */
     edl__inputs_at(s, t0);
     for (int i = 0; i < s->m->ninputs; i++)
         if (isnan(s->in_val[i])) {
@@ -406,11 +419,20 @@ int edl_sim_initialize(edl_sim *s, double t0) {
     edl_log *keep = s->log;
     edl_log quiet = {0};
     s->log = &quiet;
-    for (double span = 10.0; span <= 640.0 && rc; span *= 4) {
+    /* settle with tight tolerances (the residual of a settled state is
+     * bounded by the integration error) over growing spans, polishing with
+     * Newton after each */
+    edl_sim_options keep_o = s->o;
+    s->o.rtol = s->o.atol = 1e-8;
+    s->o.fixed_step = 0;
+    double w_start = now_s();
+    for (double span = 5.0; span <= 1500.0 && rc; span *= 4) {
         s->started = 0;
-        if (edl_sim_advance(s, s->t + span) == 0 && newton(s) == 0) rc = 0;
-        else if (scaled_residual(s, s->x, NULL) < 1e-7) rc = 0;
+        if (edl_sim_advance(s, s->t + span)) break;
+        if (now_s() - w_start > 20.0) break; /* bounded effort: an oscillating point has no steady state */
+        if (newton(s) == 0 || scaled_residual(s, s->x, NULL) < 1e-7) rc = 0;
     }
+    s->o = keep_o;
     s->log = keep;
     s->cycle = cyc;
     memcpy(s->in_col, cols, s->m->ninputs * sizeof(int));

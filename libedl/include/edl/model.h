@@ -57,6 +57,10 @@ int edl_model_input_default(const edl_model *m, int i, double *value);
 int edl_model_noutputs(const edl_model *m);
 const char *edl_model_output_name(const edl_model *m, int i);
 int edl_model_find_output(const edl_model *m, const char *name);
+/* What output i refers to, "component.symbol", and its unit (from the
+ * descriptor); strings owned by the model. */
+const char *edl_model_output_target(const edl_model *m, int i);
+const char *edl_model_output_unit(const edl_model *m, int i);
 
 /* Initial states given in the model file or later ("component.state"). */
 int edl_model_set_initial(edl_model *m, const char *path, double value);
