@@ -67,6 +67,7 @@ struct edl_sim {
     N_Vector kv, bv;
     /* failure attribution */
     int fail_comp, fail_state; double fail_t; edl_status fail_status;
+    int fail_negative;        /* the failing state went below zero (else non-finite) */
     edl_sim_stats st;
     long fd_rhs;
     unsigned char *acc;       /* 1 for EDL_STATE_ACCUMULATOR states */

@@ -96,6 +96,30 @@ static void step_completed(edl_sim *s, double t, const double *x) {
     }
 }
 
+static int is_positive(const edl_sim *s, int i, int *comp) {
+    for (int c = 0; c < s->nc; c++)
+        if (i >= s->xoff[c] && i < s->xoff[c] + s->nx[c]) {
+            *comp = c;
+            return (s->inst[c].d->states[i - s->xoff[c]].flags & EDL_STATE_POSITIVE) != 0;
+        }
+    return 0;
+}
+
+/* A positive state the solver could not keep >= 0: the one that would
+ * reach zero first along the current derivative, if within horizon [s]. */
+static void blame_constraint(edl_sim *s, double horizon) {
+    if (edl__rhs(s, s->t, s->x, s->tmp1) < 0) return;
+    double best = horizon;
+    for (int i = 0; i < s->n; i++) {
+        int c;
+        if (!is_positive(s, i, &c) || !(s->tmp1[i] < 0)) continue;
+        double t0 = s->x[i] / -s->tmp1[i];
+        if (t0 < best) { best = t0; s->fail_comp = c; s->fail_state = i - s->xoff[c]; }
+    }
+    s->fail_t = s->t;
+    s->fail_negative = s->fail_comp >= 0;
+}
+
 /* Largest weighted local error: the state the solver struggled with. */
 static void blame_state(edl_sim *s) {
     if (s->fail_comp >= 0 || !s->cvode) return;
@@ -107,6 +131,8 @@ static void blame_state(edl_sim *s) {
         for (int c = 0; c < s->nc && bi >= 0; c++)
             if (bi >= s->xoff[c] && bi < s->xoff[c] + s->nx[c]) { s->fail_comp = c; s->fail_state = bi - s->xoff[c]; }
         s->fail_t = s->t;
+        s->fail_status = EDL_WARNING; /* named for its error, not for a failure of its own */
+        s->fail_negative = 0;
     }
     N_VDestroy(ele);
     N_VDestroy(ewt);
@@ -154,13 +180,18 @@ static int fixed_step(edl_sim *s, double h) {
     for (int i = 0; i < n; i++) x[i] += h * (1.5 * k1[i] + 0.5 * k2[i]);
     s->t += h;
     s->st.steps++;
-    for (int i = 0; i < n; i++)
-        if (!isfinite(x[i])) {
-            for (int c = 0; c < s->nc; c++)
-                if (i >= s->xoff[c] && i < s->xoff[c] + s->nx[c]) { s->fail_comp = c; s->fail_state = i - s->xoff[c]; }
+    for (int i = 0; i < n; i++) {
+        int c = 0;
+        int pos = is_positive(s, i, &c);
+        if (!isfinite(x[i]) || (pos && x[i] < 0)) {
+            s->fail_comp = c;
+            s->fail_state = i - s->xoff[c];
             s->fail_t = s->t;
+            s->fail_status = EDL_ERROR;
+            s->fail_negative = isfinite(x[i]);
             return -1;
         }
+    }
     step_completed(s, s->t, x);
     return 0;
 }
@@ -260,6 +291,14 @@ static int integrate(edl_sim *s, double t_end, out_ctl *oc, volatile int *stop_f
         s->fail_comp = -1;
         int flag = CVode(s->cvode, t_end, s->yv, &tret, CV_ONE_STEP);
         if (flag < 0) {
+            if (flag == CV_CONSTR_FAIL) blame_constraint(s, INFINITY);
+            else if (flag == CV_CONV_FAILURE || flag == CV_ERR_FAILURE) {
+                /* a positive state about to cross zero makes Newton and the
+                 * error test fail too */
+                sunrealtype h = 0;
+                CVodeGetCurrentStep(s->cvode, &h);
+                blame_constraint(s, 100.0 * fabs(h) + 1e-9);
+            }
             blame_state(s);
             char what[200];
             snprintf(what, sizeof what, "%s [%d]", cv_flag_text(flag), flag);
