@@ -1,0 +1,2 @@
+x: &a [*a, *a]
+components: {c: *a}

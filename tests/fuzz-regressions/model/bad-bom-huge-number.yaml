@@ -1,0 +1,2 @@
+﻿components:
+  a: {plugin: edl.volume, V: 1e400}

@@ -1,0 +1,3 @@
+components:
+  a: {plugin: edl.volume}
+  a: {plugin: edl.volume}

@@ -1,0 +1,2 @@
+components:
+  "a\nb": {plugin: edl.volume}

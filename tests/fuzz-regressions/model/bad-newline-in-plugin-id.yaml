@@ -1,0 +1,2 @@
+components:
+  a: {plugin: "edl.vol\nume"}

@@ -1,0 +1,3 @@
+components:
+  a: {plugin: edl.volume}
+thermo: /dev/null

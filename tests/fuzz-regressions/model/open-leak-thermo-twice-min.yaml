@@ -1,0 +1,4 @@
+components:
+  a: {plugin: edl.volume}
+thermo: x.csv
+thermo: y.csv

@@ -1,0 +1,4 @@
+components  :
+a: {pluggin: edl.volume}
+thermo: /dein:edl.ambient}
+thermo: /dev/null
