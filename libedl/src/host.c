@@ -37,7 +37,12 @@ static double host_gas_s(void *ctx, double T, double p, const double *X) {
 static edl_table *host_table_load(void *ctx, const char *path) {
     edl_hostctx *c = ctx;
     edl_table *t = edl_table_load(path, c->log);
-    if (!t) return NULL;
+    if (!t) {
+        if (c->file)
+            edl_logf(c->log, EDL_LOG_ERROR, "%s:%d: component '%s': map '%s' did not load", c->file, c->line,
+                     c->inst_name, path);
+        return NULL;
+    }
     if (c->ntables == c->cap_tables) {
         int cap = c->cap_tables ? 2 * c->cap_tables : 4;
         edl_table **v = realloc(c->tables, (size_t)cap * sizeof *v);

@@ -19,6 +19,10 @@ void edl_logf(edl_log *log, edl_log_level level, const char *fmt, ...) {
     va_start(ap, fmt);
     if (vsnprintf(buf, sizeof buf, fmt ? fmt : "", ap) < 0) buf[0] = '\0';
     va_end(ap);
+    /* one message, one line: control characters from user text (a name, a
+     * CSV header) would split it */
+    for (char *q = buf; *q; q++)
+        if ((unsigned char)*q < 0x20 || *q == 0x7f) *q = '?';
     log->fn(log->user, level, buf);
 }
 

@@ -425,6 +425,7 @@ edl_model *edl_model_parse(const char *text, size_t len, const char *name, const
                 else if (strcmp(scalar(v), "linear_cp") == 0) m->medium_kind = EDL_MEDIUM_LINEAR_CP;
                 else ERR(&c, line_of(v), "medium: expected 'nasa7' or 'linear_cp', got '%s'", scalar(v));
             } else if (k && strcmp(k, "thermo") == 0 && scalar(v)) {
+                free(m->thermo_path);
                 m->thermo_path = edl_path_join(m->base_dir, scalar(v));
                 m->thermo_given = 1;
             }

@@ -50,7 +50,7 @@ static edl_table *table_new(int nx, int ny, edl_extrap rule) {
 static int first_not_increasing(int n, const double *a) {
     int i;
     for (i = 1; i < n; i++)
-        if (!(a[i] > a[i - 1])) return i;
+        if (!(a[i] > a[i - 1]) || !isfinite(a[i] - a[i - 1])) return i; /* a step that overflows is no axis */
     return 0;
 }
 

@@ -278,8 +278,6 @@ def test_model_naming_a_refused_plugin_fails_clearly(bad_plugin_dir, tmp_path):
     assert "bad.yaml:2:" in p.stderr and "unknown plugin 'bad.zero_nominal'" in p.stderr
 
 
-@pytest.mark.xfail(strict=False, reason="core: messages echo user text with control characters "
-                   "(a newline in a name splits the error in two lines) (docs/reliability.md, bug 5)")
 def test_message_stays_one_line_with_newline_in_a_name(tmp_path):
     model = tmp_path / "n.yaml"
     model.write_text('components:\n  a: {plugin: "edl.vol\\nume"}\n')
