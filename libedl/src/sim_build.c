@@ -74,14 +74,19 @@ static int build_order(edl_sim *s, edges *E) {
     T.adjstart = calloc(nc + 1, sizeof(int));
     T.adj = malloc((E->n + 1) * sizeof(int));
     int *self_loop = calloc(nc, sizeof(int));
-    for (int k = 0; k < E->n; k++) T.adjstart[E->from[k] + 1]++;
+    /* Only edges between feedthrough components order anything: the others
+     * are evaluated first, from their states alone. */
+#define FT_EDGE(k) ((s->inst[E->from[k]].d->flags & EDL_FEEDTHROUGH) && (s->inst[E->to[k]].d->flags & EDL_FEEDTHROUGH))
+    for (int k = 0; k < E->n; k++) if (FT_EDGE(k)) T.adjstart[E->from[k] + 1]++;
     for (int i = 0; i < nc; i++) T.adjstart[i + 1] += T.adjstart[i];
     int *fill = malloc((nc + 1) * sizeof(int));
     memcpy(fill, T.adjstart, (nc + 1) * sizeof(int));
     for (int k = 0; k < E->n; k++) {
+        if (!FT_EDGE(k)) continue;
         T.adj[fill[E->from[k]]++] = E->to[k];
         if (E->from[k] == E->to[k]) self_loop[E->from[k]] = 1;
     }
+#undef FT_EDGE
     free(fill);
     for (int i = 0; i < nc; i++) T.index[i] = -1;
     /* Non-feedthrough components first: their outputs depend on states only. */
@@ -227,6 +232,8 @@ static int make_instances(edl_sim *s) {
     }
     for (int i = 0; i < m->ninitial; i++)
         s->x[s->xoff[m->initial[i].comp] + m->initial[i].state] = m->initial[i].value;
+    s->x_init = malloc((size_t)n * sizeof(double));
+    memcpy(s->x_init, s->x, (size_t)n * sizeof(double));
     for (int i = 0; i < s->n; i++)
         if (!(s->nominal[i] > 0) || !isfinite(s->x[i])) {
             edl_logf(s->log, EDL_LOG_ERROR, "state '%s': initial value %g or nominal %g invalid",
@@ -419,6 +426,8 @@ void edl_sim_free(edl_sim *s) {
     if (s->cvode) CVodeFree(&s->cvode);
     if (s->LS) SUNLinSolFree(s->LS);
     if (s->A) SUNMatDestroy(s->A);
+    if (s->LS_kin) SUNLinSolFree(s->LS_kin);
+    if (s->A_kin) SUNMatDestroy(s->A_kin);
     if (s->yv) N_VDestroy(s->yv);
     if (s->abstol) N_VDestroy(s->abstol);
     if (s->constraints) N_VDestroy(s->constraints);
@@ -435,7 +444,7 @@ void edl_sim_free(edl_sim *s) {
     for (int i = 0; i < s->nnodes; i++) free(s->nodes[i].flows);
     if (s->state_names) for (int i = 0; i < s->n; i++) free(s->state_names[i]);
     free(s->state_names); free(s->inst); free(s->xoff); free(s->nx);
-    free(s->x); free(s->nominal); free(s->xdot); free(s->tmp1); free(s->tmp2); free(s->tmp3); free(s->tmp4);
+    free(s->x); free(s->x_init); free(s->nominal); free(s->xdot); free(s->tmp1); free(s->tmp2); free(s->tmp3); free(s->tmp4);
     free(s->ports); free(s->u); free(s->y); free(s->usrc); free(s->udef); free(s->buf);
     free(s->nodes); free(s->order); free(s->groups); free(s->with_states); free(s->with_step);
     free(s->in_val); free(s->in_comp); free(s->in_col); free(s->out_src); free(s->out_val);
