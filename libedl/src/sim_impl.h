@@ -32,6 +32,7 @@ struct edl_sim {
     edl_instance *inst;
     int *xoff, *nx;           /* state offset and count per component */
     int n;                    /* number of states */
+    double *x_init;           /* initial states of the components and model file */
     double *x, *nominal, *xdot, *tmp1, *tmp2, *tmp3, *tmp4;
     char **state_names;
     edl_port_io **ports;      /* per component */
@@ -60,6 +61,8 @@ struct edl_sim {
     N_Vector yv, abstol, constraints;
     SUNMatrix A;
     SUNLinearSolver LS;
+    SUNMatrix A_kin;          /* the steady-state solve's own matrix and KLU object */
+    SUNLinearSolver LS_kin;
     double t;
     int started;
     /* fixed-step */

@@ -383,6 +383,10 @@ static int kin_jac(N_Vector x, N_Vector fx, SUNMatrix J, void *user, N_Vector t1
     return rc;
 }
 
+/* A steady state: every |dx_i/dt| below this many nominal scales per second
+ * (half the 1e-6 the engines are tested against). */
+#define EDL_STEADY_TOL 5e-7
+
 /* max_i |f_i| * 1 s / nominal_i: the derivative in nominal scales per second */
 static double scaled_residual(edl_sim *s, const double *x, int *worst) {
     double r = 0;
@@ -395,8 +399,22 @@ static double scaled_residual(edl_sim *s, const double *x, int *worst) {
     return r;
 }
 
-static int newton(edl_sim *s) {
+/* KINSOL gets its own KLU object: klu_refactor reuses the pivot order of
+ * the previous factorisation, and one made for CVODE's I - gamma J is a
+ * poor (inaccurate) order for J itself.  Each solve starts with a fresh
+ * numeric factorisation. */
+static int ensure_kin_linear(edl_sim *s) {
     if (ensure_linear(s)) return -1;
+    if (!s->A_kin) {
+        s->A_kin = SUNSparseMatrix(s->n, s->n, s->nnz, CSC_MAT, s->sunctx);
+        s->LS_kin = SUNLinSol_KLU(s->yv, s->A_kin, s->sunctx);
+        return s->LS_kin ? 0 : -1;
+    }
+    return SUNLinSol_KLUReInit(s->LS_kin, s->A_kin, s->nnz, SUNKLU_REINIT_PARTIAL);
+}
+
+static int newton(edl_sim *s) {
+    if (ensure_kin_linear(s)) return -1;
     if (!s->acc) {
         s->acc = calloc((size_t)s->n + 1, 1);
         for (int i = 0; i < s->n; i++) s->acc[i] = (unsigned char)is_accumulator(s, i);
@@ -422,11 +440,11 @@ static int newton(edl_sim *s) {
     KINSetScaledStepTol(kin, 1e-14);
     KINSetNumMaxIters(kin, 200);
     KINSetMaxSetupCalls(kin, 1);
-    KINSetLinearSolver(kin, s->LS, s->A);
+    KINSetLinearSolver(kin, s->LS_kin, s->A_kin);
     KINSetJacFn(kin, kin_jac);
-    int flag = KINSol(kin, x, KIN_LINESEARCH, us, fs);
+    KINSol(kin, x, KIN_LINESEARCH, us, fs); /* judged by the residual below */
     double r = scaled_residual(s, N_VGetArrayPointer(x), NULL);
-    int ok = (flag >= 0 || r < 1e-8) && r < 1e-7;
+    int ok = r < EDL_STEADY_TOL;
     if (ok) memcpy(s->x, N_VGetArrayPointer(x), s->n * sizeof(double));
     KINFree(&kin);
     N_VDestroy(x); N_VDestroy(us); N_VDestroy(fs); N_VDestroy(cons);
@@ -465,11 +483,22 @@ int edl_sim_initialize(edl_sim *s, double t0) {
     s->o.rtol = s->o.atol = 1e-8;
     s->o.fixed_step = 0;
     double w_start = now_s();
-    for (double span = 5.0; span <= 1500.0 && rc; span *= 4) {
-        s->started = 0;
-        if (edl_sim_advance(s, s->t + span)) break;
-        if (now_s() - w_start > 20.0) break; /* bounded effort: an oscillating point has no steady state */
-        if (newton(s) == 0 || scaled_residual(s, s->x, NULL) < 1e-7) rc = 0;
+    /* from the given state, then (if that differs) from the model's own
+     * initial state: a neighbouring point's solution can sit in a basin
+     * the settling run leaves only slowly */
+    for (int attempt = 0; attempt < 2 && rc; attempt++) {
+        if (attempt) {
+            if (!memcmp(s->x, s->x_init, (size_t)s->n * sizeof(double))) break;
+            memcpy(s->x, s->x_init, (size_t)s->n * sizeof(double));
+            s->t = t0;
+            if (newton(s) == 0) { rc = 0; break; }
+        }
+        for (double span = 5.0; span <= 6000.0 && rc; span *= 4) {
+            s->started = 0;
+            if (edl_sim_advance(s, s->t + span)) break;
+            if (newton(s) == 0 || scaled_residual(s, s->x, NULL) < EDL_STEADY_TOL) rc = 0;
+            if (now_s() - w_start > 30.0) break; /* bounded effort: an oscillating point has no steady state */
+        }
     }
     s->o = keep_o;
     s->log = keep;
