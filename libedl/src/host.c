@@ -38,9 +38,12 @@ static edl_table *host_table_load(void *ctx, const char *path) {
     edl_hostctx *c = ctx;
     edl_table *t = edl_table_load(path, c->log);
     if (!t) {
-        if (c->file)
-            edl_logf(c->log, EDL_LOG_ERROR, "%s:%d: component '%s': map '%s' did not load", c->file, c->line,
-                     c->inst_name, path);
+        const char *param = "?";
+        for (uint32_t i = 0; c->desc && c->str && i < c->desc->nparams; i++)
+            if (c->str[i] && strcmp(c->str[i], path) == 0) param = c->desc->params[i].symbol;
+        edl_logf(c->log, EDL_LOG_ERROR, "%s%s%d%scomponent '%s': parameter '%s': map '%s' did not load",
+                 c->file ? c->file : "", c->file ? ":" : "", c->file ? c->line : 0, c->file ? ": " : "",
+                 c->inst_name, param, path);
         return NULL;
     }
     if (c->ntables == c->cap_tables) {
@@ -105,6 +108,8 @@ int edl_instance_setup(edl_instance *in, const edl_component_desc *d, const char
     memset(in, 0, sizeof *in);
     in->d = d;
     edl_hostctx_init(&in->hctx, name, file, line, log, medium);
+    in->hctx.desc = d;
+    in->hctx.str = str;
     in->self = calloc(1, d->instance_size ? d->instance_size : 1);
     if (!in->self) return -1;
     in->set_up = 1;

@@ -15,6 +15,8 @@ typedef struct {
     int line;                /* line of the component in the model file */
     edl_log *log;
     const edl_medium *medium;
+    const edl_component_desc *desc;   /* for naming the parameter of a failed map */
+    const char *const *str;           /* the instance's STRING parameter values */
     edl_table **tables;      /* tables loaded by this instance (owned) */
     int ntables, cap_tables;
 } edl_hostctx;

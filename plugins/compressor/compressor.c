@@ -139,7 +139,11 @@ static edl_status outputs(void *self, const edl_eval *ev) {
                      PI_c);
         return EDL_ERROR;
     }
-    double dh = (g_is.h - a->h) / eta; /* h_out - h_in */
+    /* enthalpy differences from the medium at the node's temperatures, so the
+     * machine is right whatever reference the node's h uses */
+    edl_gas_props g_in;
+    s->host->gas_props(s->ctx, a->T, a->X, &g_in);
+    double dh = (g_is.h - g_in.h) / eta; /* h_out - h_in */
     double P_c = W * dh;
 
     if (W >= 0.0) {
@@ -167,7 +171,7 @@ static edl_status outputs(void *self, const edl_eval *ev) {
     ev->y[Y_PI_C] = PI_c;
     ev->y[Y_ETA_C] = eta;
     ev->y[Y_P_C] = P_c;
-    ev->y[Y_T_OUT] = s->host->gas_T_from_h(s->ctx, a->h + dh, a->X, T_is);
+    ev->y[Y_T_OUT] = s->host->gas_T_from_h(s->ctx, g_in.h + dh, a->X, T_is);
     ev->y[Y_N_CORR] = n_corr;
     ev->y[Y_W_CORR] = W_corr;
     ev->y[Y_MAP_STATUS] = map_status(s, n_corr, PI_c, W_corr);

@@ -40,7 +40,7 @@ static edl_status outputs(void *self, const edl_eval *ev) {
     double W_exh = ev->u[EM_W_EXH] > 0.0 ? ev->u[EM_W_EXH] : 0.0;
     double W_f = 1e-6 * u * n * s->n_cyl / 120.0;
     double W_NOx = 1e-3 * s->EI_NOx * W_f, W_soot = 1e-3 * s->EI_soot * W_f;
-    emission_inject(ev->ports[0].flow, W_NOx, W_soot);
+    emission_inject(ev->ports[0].flow, ev->ports[0].state, W_NOx, W_soot);
     /* inverse of emission_W_NOx / emission_W_soot (per unit concentration) */
     double per_ppm = emission_W_NOx(g, W_exh, 1.0), per_mg = emission_W_soot(g, W_exh, 1.0);
     ev->y[EM_Y_NOX_PPM] = per_ppm > 0.0 ? W_NOx / per_ppm : 0.0;

@@ -34,11 +34,17 @@ double emission_W_soot(const edl_gas_state *g, double W_exh, double soot_mg_m3) 
     return 1e-6 * soot_mg_m3 * W_exh / g->rho;
 }
 
-void emission_inject(edl_gas_flow *f, double W_NOx, double W_soot) {
+/* The trace mass is taken from the main species in proportion to the
+ * node's composition, so the carrier's (renormalised) composition and with
+ * it every property stays exactly as it was. */
+void emission_inject(edl_gas_flow *f, const edl_gas_state *g, double W_NOx, double W_soot) {
+    double S = 0.0;
+    for (int i = 0; i < EDL_NMAIN; i++) S += g->X[i];
     for (int i = 0; i < EDL_NSPECIES; i++) f->WX[i] = 0.0;
     f->W = 0.0;
     f->H = 0.0;
     f->WX[EDL_SP_NOX] = -W_NOx;
     f->WX[EDL_SP_SOOT] = -W_soot;
-    f->WX[EDL_SP_N2] = W_NOx + W_soot;
+    for (int i = 0; i < EDL_NMAIN; i++)
+        f->WX[i] = S > 0.0 ? (W_NOx + W_soot) * g->X[i] / S : (i == EDL_SP_N2 ? W_NOx + W_soot : 0.0);
 }

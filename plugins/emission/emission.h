@@ -28,7 +28,7 @@ extern const edl_signal_desc emission_outputs[EM_NOUTPUTS];
 double emission_W_NOx(const edl_gas_state *g, double W_exh, double NOx_ppm);
 double emission_W_soot(const edl_gas_state *g, double W_exh, double soot_mg_m3);
 /* Write the trace injection (W = H = 0) into the port's flow. */
-void emission_inject(edl_gas_flow *f, double W_NOx, double W_soot);
+void emission_inject(edl_gas_flow *f, const edl_gas_state *g, double W_NOx, double W_soot);
 
 extern const edl_component_desc emission_regression_desc;
 extern const edl_component_desc emission_constant_ei_desc;

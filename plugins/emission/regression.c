@@ -125,7 +125,7 @@ static edl_status outputs(void *self, const edl_eval *ev) {
     double W_exh = ev->u[EM_W_EXH] > 0.0 ? ev->u[EM_W_EXH] : 0.0;
     double W_NOx = emission_W_NOx(g, W_exh, NOx > 0.0 ? NOx : 0.0);
     double W_soot = emission_W_soot(g, W_exh, soot > 0.0 ? soot : 0.0);
-    emission_inject(ev->ports[0].flow, W_NOx, W_soot);
+    emission_inject(ev->ports[0].flow, ev->ports[0].state, W_NOx, W_soot);
     ev->y[EM_Y_NOX_PPM] = NOx;
     ev->y[EM_Y_SOOT_MG_M3] = soot;
     ev->y[EM_Y_W_NOX] = W_NOx;

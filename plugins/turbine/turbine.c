@@ -217,7 +217,11 @@ static edl_status outputs(void *self, const edl_eval *ev) {
                      PI_t);
         return EDL_ERROR;
     }
-    double dh_is = a->h - g_is.h;  /* h_in - h_out,is, > 0 in expansion */
+    /* enthalpy differences from the medium at the node's temperatures, so the
+     * machine is right whatever reference the node's h uses */
+    edl_gas_props g_in;
+    s->host->gas_props(s->ctx, a->T, a->X, &g_in);
+    double dh_is = g_in.h - g_is.h;  /* h_in - h_out,is, > 0 in expansion */
     double dh = -eta * dh_is;      /* h_out - h_in */
     double P_gas = -W * dh;        /* W (h_in - h_out) */
     double P_t = s->eta_m * P_gas;
@@ -247,7 +251,7 @@ static edl_status outputs(void *self, const edl_eval *ev) {
     ev->y[Y_PI_T] = PI_t;
     ev->y[Y_ETA_T] = eta;
     ev->y[Y_P_T] = P_t;
-    ev->y[Y_T_OUT] = s->host->gas_T_from_h(s->ctx, a->h + dh, a->X, a->T);
+    ev->y[Y_T_OUT] = s->host->gas_T_from_h(s->ctx, g_in.h + dh, a->X, a->T);
     ev->y[Y_BSR] = s->R_t * w / sqrt(2.0 * (dh_is > 1.0 ? dh_is : 1.0));
     ev->y[Y_Q_LOSS] = P_gas - P_t;
     ev->y[Y_N_CORR] = n_corr;
