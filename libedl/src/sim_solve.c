@@ -482,7 +482,7 @@ int edl_sim_initialize(edl_sim *s, double t0) {
     edl_sim_options keep_o = s->o;
     s->o.rtol = s->o.atol = 1e-8;
     s->o.fixed_step = 0;
-    double w_start = now_s();
+    long steps_used = 0;
     /* from the given state, then (if that differs) from the model's own
      * initial state: a neighbouring point's solution can sit in a basin
      * the settling run leaves only slowly */
@@ -496,8 +496,11 @@ int edl_sim_initialize(edl_sim *s, double t0) {
         for (double span = 5.0; span <= 6000.0 && rc; span *= 4) {
             s->started = 0;
             if (edl_sim_advance(s, s->t + span)) break;
+            steps_used += s->st.steps; /* each span restarts CVODE and its count */
             if (newton(s) == 0 || scaled_residual(s, s->x, NULL) < EDL_STEADY_TOL) rc = 0;
-            if (now_s() - w_start > 30.0) break; /* bounded effort: an oscillating point has no steady state */
+            /* bounded effort, the same on every machine: an oscillating point
+             * has no steady state */
+            if (steps_used > 200000) break;
         }
     }
     s->o = keep_o;
