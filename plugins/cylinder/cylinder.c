@@ -35,7 +35,7 @@ enum { PORT_INTAKE, PORT_EXHAUST, PORT_CRANK, PORT_BLOCK };
 enum { U_U_DELTA, U_N_E };
 enum {
     Y_W_EI, Y_W_F, Y_W_EO, Y_M_E, Y_P_E, Y_P_ME, Y_P_MPHI, Y_LAMBDA, Y_LAMBDA_INV, Y_LAMBDA_V,
-    Y_T_E, Y_Q_BLOCK, Y_X_CO2_IM, Y_W_UNBURNT, Y_N_E_USED
+    Y_T_E, Y_Q_BLOCK, Y_X_CO2_IM, Y_W_UNBURNT, Y_N_E_USED, Y_H_FUEL
 };
 
 typedef struct {
@@ -108,6 +108,8 @@ static const edl_signal_desc outputs_desc[] = {
     {"x_CO2_im", "-", "CO2 mole fraction of the intake charge (main species)", 0},
     {"W_unburnt", "kg/s", "fuel that found no O2 (lambda < 1), leaving as HC", 0},
     {"n_e_used", "rpm", "engine speed used (crank or n_e input), >= 0", 0},
+    {"H_fuel", "W", "enthalpy the fuel brings into the gas path: burnt fuel at h_fuel, unburnt fuel at the "
+                    "exhaust enthalpy (the source term of an engine energy balance)", 0},
 };
 
 static const edl_table *load_map(cylinder *s, const char *param, const char *path, int dims,
@@ -250,6 +252,7 @@ static edl_status outputs(void *self, const edl_eval *ev) {
     ev->y[Y_X_CO2_IM] = comb_mole_fraction(im->X, EDL_SP_CO2);
     ev->y[Y_W_UNBURNT] = (b_f - b_b) * n;
     ev->y[Y_N_E_USED] = n;
+    ev->y[Y_H_FUEL] = n * (b_b * f->h_fuel + (b_f - b_b) * h_exh);
     return EDL_OK;
 }
 

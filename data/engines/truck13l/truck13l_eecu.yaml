@@ -107,6 +107,7 @@ components:
 
   # ---- bookkeeping integrals for the mass and energy balances over a run ------
   fuel_total: {plugin: edl.signal.integrator}     # fuel injected [kg]
+  h_fuel_total: {plugin: edl.signal.integrator}   # enthalpy the fuel brought in [J]
   q_cool_total: {plugin: edl.signal.integrator}   # heat to the engine coolant [J]
   q_ic_total: {plugin: edl.signal.integrator}     # heat to the charge-air cooler's ram air [J]
   q_egrc_total: {plugin: edl.signal.integrator}   # heat to the EGR cooler's coolant [J]
@@ -158,6 +159,7 @@ connections:
   - [venturi.W_meas, x_egr.W_egr]
   - [comp.W_c, x_egr.W_c]
   - [cyl.W_f, fuel_total.u]
+  - [cyl.H_fuel, h_fuel_total.u]
   - [block.Q_cool, q_cool_total.u]
   - [ic.Q, q_ic_total.u]
   - [egr_cooler.Q, q_egrc_total.u]
@@ -220,6 +222,7 @@ outputs:
   Q_cool: block.Q_cool
   P_e: cyl.P_e
   m_fuel: fuel_total.y
+  E_fuel: h_fuel_total.y
   E_cool: q_cool_total.y
   E_ic: q_ic_total.y
   E_egrc: q_egrc_total.y
