@@ -1,0 +1,257 @@
+/* bench/bench_run.c — one benchmark run of a model over a cycle, through the
+ * C API, with the figures `make bench` needs (bench/run.py drives it):
+ *
+ *   bench_run MODEL --cycle IN.csv [--rtol R] [--atol A] [--fixed-step H]
+ *             [--max-step H] [--dt-out S] [--t-end T] [--init-given]
+ *             [--out OUT.csv] [--json FILE]
+ *
+ * Variable step: edl_sim_run with a row callback that copies the outputs into
+ * memory allocated before the run (no I/O in the timed part).
+ * Fixed step: edl_sim_advance one step H at a time, each step timed with
+ * CLOCK_MONOTONIC into a preallocated array (percentiles in the JSON);
+ * outputs every dt_out between steps, outside the step times.
+ *
+ * Allocation check: this executable defines malloc/calloc/realloc/free (and
+ * the aligned forms) over glibc's __libc_* entries, so every allocation of
+ * libedl, the plugins, SUNDIALS and KLU passes through it; the counter is
+ * armed only around the steps (fixed step) or the whole run (variable step).
+ *
+ * The outputs are written after the run with %.17g (exact round trip): two
+ * runs are identical bit for bit iff their OUT files are byte for byte.
+ * JSON: wall and CPU time of initialisation and run, the solver statistics,
+ * allocations, step-time percentiles (fixed step), ru_maxrss. */
+#define _GNU_SOURCE
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <sys/mman.h>
+#include <sys/resource.h>
+#include "edl/sim.h"
+
+/* ---- allocation counter ---------------------------------------------------- */
+extern void *__libc_malloc(size_t);
+extern void *__libc_calloc(size_t, size_t);
+extern void *__libc_realloc(void *, size_t);
+extern void __libc_free(void *);
+extern void *__libc_memalign(size_t, size_t);
+static volatile int alloc_armed;
+static long alloc_count;
+void *malloc(size_t n) { if (alloc_armed) alloc_count++; return __libc_malloc(n); }
+void *calloc(size_t a, size_t b) { if (alloc_armed) alloc_count++; return __libc_calloc(a, b); }
+void *realloc(void *p, size_t n) { if (alloc_armed) alloc_count++; return __libc_realloc(p, n); }
+void free(void *p) { __libc_free(p); }
+int posix_memalign(void **p, size_t al, size_t n) {
+    if (alloc_armed) alloc_count++;
+    *p = __libc_memalign(al, n);
+    return *p ? 0 : 12;
+}
+void *aligned_alloc(size_t al, size_t n) { if (alloc_armed) alloc_count++; return __libc_memalign(al, n); }
+void *memalign(size_t al, size_t n) { if (alloc_armed) alloc_count++; return __libc_memalign(al, n); }
+
+/* ---- clocks ------------------------------------------------------------------ */
+static double clk(clockid_t id) {
+    struct timespec ts;
+    clock_gettime(id, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+static double wall(void) { return clk(CLOCK_MONOTONIC); }
+static double cpu(void) { return clk(CLOCK_PROCESS_CPUTIME_ID); }
+
+static void log_stderr(void *user, edl_log_level lv, const char *msg) {
+    (void)user;
+    if (lv >= EDL_LOG_WARNING) fprintf(stderr, "bench_run: %s\n", msg);
+}
+
+/* ---- output rows in memory ------------------------------------------------------ */
+typedef struct { double *v; long n, cap; int ny; } rows;
+static int on_row(void *user, double t, const double *y, int ny) {
+    rows *r = user;
+    if (r->n >= r->cap) return 0; /* sized for the run: never reached */
+    double *d = r->v + (size_t)r->n * (ny + 1);
+    d[0] = t;
+    memcpy(d + 1, y, (size_t)ny * sizeof(double));
+    r->n++;
+    return 0;
+}
+
+/* Peak resident set of this program (VmHWM): unlike ru_maxrss it does not
+ * include the image of the parent that forked us before the exec. */
+static long vm_hwm_kb(void) {
+    FILE *f = fopen("/proc/self/status", "r");
+    char line[256];
+    long kb = -1;
+    while (f && fgets(line, sizeof line, f))
+        if (!strncmp(line, "VmHWM:", 6)) kb = atol(line + 6);
+    if (f) fclose(f);
+    return kb;
+}
+
+static int cmp_d(const void *a, const void *b) {
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
+static double pct(const double *sorted, long n, double p) {
+    if (n <= 0) return 0;
+    long k = (long)ceil(p / 100.0 * (double)n) - 1;
+    if (k < 0) k = 0;
+    if (k >= n) k = n - 1;
+    return sorted[k];
+}
+
+static void usage(void) {
+    fprintf(stderr, "usage: bench_run MODEL --cycle IN.csv [--rtol R] [--atol A] [--fixed-step H] [--max-step H]\n"
+                    "                 [--dt-out S] [--t-end T] [--init-given] [--out OUT.csv] [--json FILE]\n");
+}
+
+int main(int argc, char **argv) {
+    const char *model_path = NULL, *cycle_path = NULL, *out_path = NULL, *json_path = NULL;
+    double dt_out = 0.1, t_end = 0;
+    edl_sim_options o;
+    edl_sim_options_default(&o);
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        int has = i + 1 < argc;
+        if (!strcmp(a, "--cycle") && has) cycle_path = argv[++i];
+        else if (!strcmp(a, "--out") && has) out_path = argv[++i];
+        else if (!strcmp(a, "--json") && has) json_path = argv[++i];
+        else if (!strcmp(a, "--rtol") && has) o.rtol = atof(argv[++i]);
+        else if (!strcmp(a, "--atol") && has) o.atol = atof(argv[++i]);
+        else if (!strcmp(a, "--fixed-step") && has) o.fixed_step = atof(argv[++i]);
+        else if (!strcmp(a, "--max-step") && has) o.max_step = atof(argv[++i]);
+        else if (!strcmp(a, "--dt-out") && has) dt_out = atof(argv[++i]);
+        else if (!strcmp(a, "--t-end") && has) t_end = atof(argv[++i]);
+        else if (!strcmp(a, "--init-given")) o.init = EDL_INIT_GIVEN;
+        else if (a[0] != '-' && !model_path) model_path = a;
+        else { usage(); return 2; }
+    }
+    if (!model_path || !cycle_path || !(dt_out > 0)) { usage(); return 2; }
+    edl_log lg = {log_stderr, NULL, 0};
+    double w_load = wall();
+    edl_registry *reg = edl_registry_create(&lg);
+    if (reg) edl_registry_load_default(reg);
+    edl_model *m = reg ? edl_model_load(model_path, reg, &lg) : NULL;
+    edl_csv *cyc = m ? edl_csv_load(cycle_path, &lg) : NULL;
+    edl_sim *s = cyc ? edl_sim_create(m, &o, &lg) : NULL;
+    if (!s || edl_sim_bind_cycle(s, cyc)) { fprintf(stderr, "bench_run: cannot set up %s\n", model_path); return 1; }
+    w_load = wall() - w_load;
+    double t0 = edl_csv_col(cyc, 0)[0];
+    double t1 = t_end > 0 ? t_end : edl_csv_col(cyc, 0)[edl_csv_nrows(cyc) - 1];
+    double w_init = wall(), c_init = cpu();
+    if (edl_sim_initialize(s, t0)) { fprintf(stderr, "bench_run: no initial state for %s\n", model_path); return 3; }
+    w_init = wall() - w_init;
+    c_init = cpu() - c_init;
+
+    int ny = edl_model_noutputs(m);
+    rows r = {0};
+    r.ny = ny;
+    r.cap = (long)((t1 - t0) / dt_out) + 3;
+    r.v = malloc((size_t)r.cap * (ny + 1) * sizeof(double));
+    /* touch the memory the run will use (no page faults in the timed part) */
+    memset(r.v, 0, (size_t)r.cap * (ny + 1) * sizeof(double));
+    long nsteps_max = o.fixed_step > 0 ? (long)ceil((t1 - t0) / o.fixed_step) + 2 : 0;
+    double *step_t = nsteps_max ? calloc((size_t)nsteps_max, sizeof(double)) : NULL;
+    double *step_c = nsteps_max ? calloc((size_t)nsteps_max, sizeof(double)) : NULL; /* thread CPU time */
+    long nsteps = 0;
+    int rc = 0;
+    long allocs_in_steps = -1, allocs_run = 0;
+    double w_run, c_run;
+    if (o.fixed_step > 0) {
+        double h = o.fixed_step;
+        /* first step outside the count: the solver is set up (allocated) on the first call */
+        double w = wall(), c = cpu();
+        on_row(&r, edl_sim_time(s), edl_sim_outputs(s), ny);
+        double next_out = t0 + dt_out;
+        alloc_count = 0;
+        long k = 0;
+        double tol = 1e-9 * h + 4e-12 * (fabs(t1) + 1); /* edl_sim_advance's own end tolerance is 1e-12 (|t|+1) */
+        long kmax = (long)ceil((t1 - t0) / h - 1e-9);
+        while (!rc && k < kmax && edl_sim_time(s) < t1 - tol) {
+            double target = edl_sim_time(s) + h; /* one step of exactly h, as edl_sim_run takes them */
+            if (target > t1) target = t1;
+            if (k == 1) { alloc_armed = 1; alloc_count = 0; }
+            double a = wall(), ac = clk(CLOCK_THREAD_CPUTIME_ID);
+            rc = edl_sim_advance(s, target);
+            double bc = clk(CLOCK_THREAD_CPUTIME_ID), b = wall();
+            if (k >= 1) { step_t[nsteps] = b - a; step_c[nsteps++] = bc - ac; }
+            k++;
+            if (edl_sim_time(s) >= next_out - tol) {
+                alloc_armed = 0;
+                on_row(&r, edl_sim_time(s), edl_sim_outputs(s), ny);
+                next_out += dt_out;
+                if (k >= 1) alloc_armed = 1;
+            }
+        }
+        alloc_armed = 0;
+        allocs_in_steps = alloc_count;
+        w_run = wall() - w;
+        c_run = cpu() - c;
+    } else {
+        alloc_count = 0;
+        alloc_armed = 1;
+        double w = wall(), c = cpu();
+        rc = edl_sim_run(s, dt_out, t1, on_row, &r, NULL);
+        w_run = wall() - w;
+        c_run = cpu() - c;
+        alloc_armed = 0;
+        allocs_run = alloc_count;
+    }
+    edl_sim_stats st;
+    edl_sim_get_stats(s, &st);
+    struct rusage ru;
+    getrusage(RUSAGE_SELF, &ru);
+    long hwm = vm_hwm_kb();
+
+    if (out_path) {
+        FILE *f = fopen(out_path, "w");
+        if (!f) { perror(out_path); return 1; }
+        fputs("time", f);
+        for (int i = 0; i < ny; i++) fprintf(f, ",%s", edl_model_output_name(m, i));
+        fputc('\n', f);
+        for (long q = 0; q < r.n; q++) {
+            const double *d = r.v + (size_t)q * (ny + 1);
+            for (int i = 0; i <= ny; i++) fprintf(f, i ? ",%.17g" : "%.17g", d[i]);
+            fputc('\n', f);
+        }
+        fclose(f);
+    }
+    const int *cp, *ri;
+    int nnz = edl_sim_pattern(s, &cp, &ri);
+    FILE *j = json_path ? fopen(json_path, "w") : stdout;
+    if (!j) { perror(json_path); return 1; }
+    fprintf(j, "{\"model\": \"%s\", \"cycle\": \"%s\", \"status\": %d,\n", model_path, cycle_path, rc);
+    fprintf(j, " \"mode\": \"%s\", \"rtol\": %g, \"atol\": %g, \"fixed_step\": %g, \"dt_out\": %g,\n",
+            o.fixed_step > 0 ? "fixed" : "cvode", o.rtol, o.atol, o.fixed_step, dt_out);
+    fprintf(j, " \"nstates\": %d, \"jacobian_nnz\": %d, \"jacobian_colors\": %d, \"noutputs\": %d,\n",
+            edl_sim_nstates(s), nnz, edl_sim_ncolors(s), ny);
+    fprintf(j, " \"t0\": %.17g, \"t1\": %.17g, \"sim_time_s\": %.17g, \"rows\": %ld,\n", t0, t1, st.sim_time_s, r.n);
+    fprintf(j, " \"load_wall_s\": %.9g, \"init_wall_s\": %.9g, \"init_cpu_s\": %.9g,\n", w_load, w_init, c_init);
+    fprintf(j, " \"wall_time_s\": %.9g, \"cpu_time_s\": %.9g, \"real_time_factor\": %.9g,\n", w_run, c_run,
+            w_run > 0 ? (t1 - t0) / w_run : 0.0);
+    fprintf(j, " \"steps\": %ld, \"rhs_evals\": %ld, \"jac_evals\": %ld, \"lin_setups\": %ld, "
+               "\"klu_factorizations\": %ld, \"err_test_fails\": %ld, \"nonlin_conv_fails\": %ld, \"discards\": %ld,\n",
+            st.steps, st.rhs_evals, st.jac_evals, st.lin_setups, st.klu_factorizations, st.err_test_fails,
+            st.nonlin_conv_fails, st.discards);
+    fprintf(j, " \"allocs_run\": %ld, \"allocs_in_steps\": %ld,\n", allocs_run, allocs_in_steps);
+    for (int which = 0; which < 2 && nsteps > 0; which++) {
+        double *srt = malloc((size_t)nsteps * sizeof(double)), sum = 0;
+        memcpy(srt, which ? step_c : step_t, (size_t)nsteps * sizeof(double));
+        qsort(srt, (size_t)nsteps, sizeof(double), cmp_d);
+        for (long q = 0; q < nsteps; q++) sum += srt[q];
+        fprintf(j, " \"%s\": {\"n\": %ld, \"mean\": %.4f, \"p50\": %.4f, \"p99\": %.4f, \"p999\": %.4f, \"max\": %.4f},\n",
+                which ? "step_cpu_us" : "step_us", nsteps, 1e6 * sum / (double)nsteps, 1e6 * pct(srt, nsteps, 50),
+                1e6 * pct(srt, nsteps, 99), 1e6 * pct(srt, nsteps, 99.9), 1e6 * srt[nsteps - 1]);
+        free(srt);
+    }
+    fprintf(j, " \"maxrss_kb\": %ld, \"vm_hwm_kb\": %ld}\n", ru.ru_maxrss, hwm);
+    if (j != stdout) fclose(j);
+    free(r.v);
+    free(step_t);
+    free(step_c);
+    edl_sim_free(s);
+    edl_csv_free(cyc);
+    edl_model_free(m);
+    edl_registry_free(reg);
+    return rc ? 4 : 0;
+}

@@ -1,0 +1,414 @@
+#!/usr/bin/env python3
+"""make bench: speed, accuracy and scaling figures of EDL (issue 8).
+
+Every case runs bench/bench_run (built by mk/bench.mk) in a child process,
+REPS times; the figures quoted are medians over the repetitions.  One JSON
+object per case goes to stdout as it finishes, a table at the end, and all
+of it to BUILD/bench/results.json.
+
+Cases
+  <engine>_cvode_default   CVODE BDF + KLU at the library default rtol = atol = 1e-6
+  <engine>_cvode_fast      the loosest tolerance that keeps the error below 1 %
+  <engine>_fixed_1ms       the fixed-step ROS2 mode, H = 1 ms (twice: bit-identity)
+  <engine>_reference       rtol = atol = 1e-8, run once (cached while its inputs are unchanged): the reference
+  scaling_<family>_N       generated networks of N branches (see scaling_model)
+
+Error metric (per signal s, pressures p_*, flows W_*, speeds w_t/n_t/n_e):
+  e_s = max_t |y_s(t) - y_ref,s(t)| / max(range(y_ref,s), 0.01 mean|y_ref,s|)
+on the common 0.1 s output grid, in %; a case reports max_s e_s and the
+signal where it is reached.  Peak memory: ru_maxrss of the child (os.wait4).
+"""
+import argparse
+import json
+import math
+import os
+import statistics
+import subprocess
+import sys
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def engines():
+    """The engines and cycles measured.  truck13l runs the WHTC with its EECU
+    once data/cycles/whtc_truck13l.csv exists; until then the open-loop
+    actuator model over the WHTC of the same-hardware we2011 engine."""
+    d = lambda *p: os.path.join(ROOT, "data", *p)
+    out = []
+    eecu, whtc = d("engines", "truck13l", "truck13l_eecu.yaml"), d("cycles", "whtc_truck13l.csv")
+    if os.path.exists(eecu) and os.path.exists(whtc):
+        out.append(dict(name="truck13l_whtc", model=eecu, cycle=whtc, fast_tol=1e-4, fixed_window=60.0))
+    elif os.path.exists(d("engines", "truck13l", "truck13l.yaml")):
+        out.append(dict(name="truck13l_whtc", model=d("engines", "truck13l", "truck13l.yaml"),
+                        cycle=d("cycles", "whtc_we2011.csv"), fast_tol=1e-4, fixed_window=60.0,
+                        note="open-loop truck13l.yaml over whtc_we2011.csv (whtc_truck13l.csv not there yet)"))
+    out.append(dict(name="we2011_steps", model=d("engines", "we2011", "we2011.yaml"),
+                    cycle=d("cycles", "we2011_steps.csv"), fast_tol=1e-5, fixed_window=None))
+    return out
+
+
+def is_key_signal(c):
+    return c.startswith("p_") or c.startswith("W_") or c in ("w_t", "n_t", "n_e")
+
+
+def read_csv(path):
+    with open(path) as f:
+        head = f.readline().strip().split(",")
+        cols = [[] for _ in head]
+        for line in f:
+            for i, v in enumerate(line.split(",")):
+                cols[i].append(float(v))
+    return dict(zip(head, cols))
+
+
+def error_vs(ref_path, path):
+    """max over key signals of the range-normalised max error [%], and where."""
+    ref, d = read_csv(ref_path), read_csv(path)
+    tr, td = ref["time"], d["time"]
+    worst, where, per = 0.0, "", {}
+    # the two runs share the output grid (same t0, dt_out); match by index up to the shorter
+    n = min(len(tr), len(td))
+    if n == 0 or any(abs(tr[i] - td[i]) > 1e-6 for i in (0, n - 1)):
+        return None
+    for c in ref:
+        if c == "time" or c not in d or not is_key_signal(c):
+            continue
+        yr, y = ref[c][:n], d[c][:n]
+        rng = max(yr) - min(yr)
+        scale = max(rng, 0.01 * sum(abs(v) for v in yr) / n, 1e-300)
+        e = 100.0 * max(abs(a - b) for a, b in zip(y, yr)) / scale
+        per[c] = round(e, 4)
+        if e > worst or not where:
+            worst, where = e, c
+    return dict(max_err_pct=round(worst, 4), worst_signal=where, err_pct=per)
+
+
+def run_once(exe, model, cycle, opts, out, js):
+    args = [exe, model, "--cycle", cycle, "--out", out, "--json", js] + opts
+    p = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    err = p.stderr.read()
+    _, status, ru = os.wait4(p.pid, 0)
+    p.returncode = os.waitstatus_to_exitcode(status)
+    if p.returncode != 0 or not os.path.exists(js):
+        return dict(status=p.returncode, error=err.strip().splitlines()[-3:] if err else [])
+    with open(js) as f:
+        r = json.load(f)
+    r["maxrss_kb_child"] = ru.ru_maxrss
+    return r
+
+
+def median_case(name, exe, model, cycle, opts, reps, work, note=None):
+    runs = []
+    for k in range(reps):
+        out, js = os.path.join(work, f"{name}.{k}.csv"), os.path.join(work, f"{name}.{k}.json")
+        if os.path.exists(js):
+            os.remove(js)
+        r = run_once(exe, model, cycle, opts, out, js)
+        if r.get("status", 0) == 3 and "--init-given" not in opts:
+            # no steady state at the first inputs: start from the model's given states
+            opts = opts + ["--init-given"]
+            note = ((note + "; ") if note else "") + "no steady state at t0: --init-given"
+            r = run_once(exe, model, cycle, opts, out, js)
+        if r.get("status", 0) != 0:
+            return dict(case=name, status=r.get("status"), error=r.get("error"), options=" ".join(opts))
+        runs.append(r)
+    med = lambda key: statistics.median(r[key] for r in runs)
+    r0 = runs[0]
+    res = dict(case=name, model=os.path.relpath(model, ROOT), cycle=os.path.relpath(cycle, ROOT),
+               options=" ".join(opts), reps=reps, nstates=r0["nstates"], jacobian_nnz=r0["jacobian_nnz"],
+               jacobian_colors=r0["jacobian_colors"], sim_time_s=r0["t1"] - r0["t0"],
+               wall_time_s=med("wall_time_s"), cpu_time_s=med("cpu_time_s"),
+               init_wall_s=med("init_wall_s"))
+    res["real_time_factor"] = res["sim_time_s"] / res["wall_time_s"] if res["wall_time_s"] > 0 else None
+    res["real_time_factor_cpu"] = res["sim_time_s"] / res["cpu_time_s"] if res["cpu_time_s"] > 0 else None
+    for k in ("steps", "rhs_evals", "jac_evals", "lin_setups", "klu_factorizations", "err_test_fails",
+              "nonlin_conv_fails", "allocs_run", "allocs_in_steps"):
+        res[k] = r0[k]
+    # peak memory: the program's own high-water mark (VmHWM); ru_maxrss of the child
+    # (os.wait4) also counts the forked Python image before the exec, so it is kept aside
+    res["peak_rss_kb"] = int(med("vm_hwm_kb"))
+    res["ru_maxrss_kb"] = int(med("maxrss_kb_child"))
+    for key in ("step_us", "step_cpu_us"):
+        if key in r0:
+            res[key] = {q: round(statistics.median(r[key][q] for r in runs), 3)
+                        for q in ("mean", "p50", "p99", "p999", "max")}
+    if reps >= 2:  # bit for bit: the output files of two runs byte for byte
+        with open(os.path.join(work, f"{name}.0.csv"), "rb") as a, open(os.path.join(work, f"{name}.1.csv"), "rb") as b:
+            res["identical_runs"] = a.read() == b.read()
+    res["_out"] = os.path.join(work, f"{name}.0.csv")
+    if note:
+        res["note"] = note
+    return res
+
+
+REF_TOL = "1e-8"
+
+
+def inputs_key(e, build):
+    """A hash of what a reference run depends on: model directory, cycle, library, plugins."""
+    import hashlib
+    h = hashlib.sha1(REF_TOL.encode())
+    files = [e["cycle"], os.path.join(build, "lib", "libedl.so")]
+    mdir = os.path.dirname(e["model"])
+    for dp, _, fs in os.walk(mdir):
+        files += [os.path.join(dp, f) for f in fs]
+    pdir = os.path.join(build, "plugins")
+    files += [os.path.join(pdir, f) for f in os.listdir(pdir)] if os.path.isdir(pdir) else []
+    for f in sorted(files):
+        try:
+            st = os.stat(f)
+        except OSError:
+            continue
+        h.update(("%s %d %d\n" % (f, st.st_size, st.st_mtime_ns)).encode())
+    return h.hexdigest()[:16]
+
+
+def reference(e, exe, work, build):
+    """The tight-tolerance run (rtol = atol = REF_TOL), reused while its inputs are unchanged."""
+    name = e["name"] + "_reference"
+    key = inputs_key(e, build)
+    cache = os.path.join(work, "%s.%s.result.json" % (name, key))
+    if os.path.exists(cache):
+        with open(cache) as f:
+            r = json.load(f)
+        if os.path.exists(r.get("_out", "")):
+            r["cached"] = True
+            return r
+    r = median_case(name, exe, e["model"], e["cycle"], ["--rtol", REF_TOL, "--atol", REF_TOL], 1, work, e.get("note"))
+    if r.get("status", 0) == 0:
+        keep = os.path.join(work, "%s.%s.csv" % (name, key))
+        os.replace(r["_out"], keep)
+        r["_out"] = keep
+        with open(cache, "w") as f:
+            json.dump(r, f)
+    return r
+
+
+# ---- scaling family -------------------------------------------------------------
+def scaling_model(family, n, path):
+    """Generated gas networks of n identical branches, sized so that every branch sees
+    the same conditions whatever n (the dynamics, and so the step count, stay put):
+    parallel: n independent lines  amb_i -> pipe -> v_i -> valve -> w_i -> pipe -> out_i
+              (block-diagonal: what the core costs per state, colours constant);
+    manifold: amb -> pipe -> plenum -> n x (valve_i -> v_i -> pipe_i) -> collector -> pipe -> amb_out
+              (a cylinder bank / parallel-branch layout; plenum, collector and the in/out
+               pipes scaled with n; the plenum rows see every branch, so the colours grow with n)."""
+    L = ["# generated by bench/run.py (scaling family %s, n = %d)" % (family, n), "name: scale_%s_%d" % (family, n),
+         "medium: nasa7", "components:"]
+    C = ["connections:"]
+    valves, ambs = [], []
+    if family == "parallel":
+        for i in range(1, n + 1):
+            L += ["  a%d: {plugin: edl.ambient, p: 101325, T: 298.15}" % i,
+                  "  o%d: {plugin: edl.ambient, p: 101325, T: 298.15}" % i,
+                  "  pi%d: {plugin: edl.pipe, d: 0.04, L: 1.0, f: 0.02, dp_lin: 20}" % i,
+                  "  v%d: {plugin: edl.volume, V: 0.004, p_init: 150000, T_init: 300}" % i,
+                  "  k%d: {plugin: edl.valve.measured, zeta: 1.0, d: 0.03, characteristic: linear, dp_lin: 50}" % i,
+                  "  w%d: {plugin: edl.volume, V: 0.002, p_init: 130000, T_init: 300}" % i,
+                  "  po%d: {plugin: edl.pipe, d: 0.03, L: 0.5, f: 0.02, dp_lin: 20}" % i]
+            C += ["  - [a%d.port, pi%d.a]" % (i, i), "  - [pi%d.b, v%d.port, k%d.a]" % (i, i, i),
+                  "  - [k%d.b, w%d.port, po%d.a]" % (i, i, i), "  - [po%d.b, o%d.port]" % (i, i)]
+            valves.append("k%d" % i)
+            ambs.append("a%d" % i)
+    else:
+        dn = 0.04 * n ** 0.5
+        L += ["  amb: {plugin: edl.ambient, p: 101325, T: 298.15}",
+              "  amb_out: {plugin: edl.ambient, p: 101325, T: 298.15}",
+              "  p_in: {plugin: edl.pipe, d: %.6g, L: 1.0, f: 0.02, dp_lin: %g}" % (dn, 20.0),
+              "  p_out: {plugin: edl.pipe, d: %.6g, L: 1.0, f: 0.02, dp_lin: %g}" % (dn, 20.0),
+              "  plenum: {plugin: edl.volume, V: %g, p_init: 150000, T_init: 300}" % (0.004 * n),
+              "  collector: {plugin: edl.volume, V: %g, p_init: 120000, T_init: 300}" % (0.004 * n)]
+        for i in range(1, n + 1):
+            L.append("  k%d: {plugin: edl.valve.measured, zeta: 1.0, d: 0.03, characteristic: linear, dp_lin: 50}" % i)
+            L.append("  v%d: {plugin: edl.volume, V: 0.002, p_init: 130000, T_init: 300}" % i)
+            L.append("  q%d: {plugin: edl.pipe, d: 0.03, L: 0.5, f: 0.02, dp_lin: 20}" % i)
+            valves.append("k%d" % i)
+        ambs.append("amb")
+        C.append("  - [amb.port, p_in.a]")
+        C.append("  - [p_in.b, plenum.port, " + ", ".join("k%d.a" % i for i in range(1, n + 1)) + "]")
+        for i in range(1, n + 1):
+            C.append("  - [k%d.b, v%d.port, q%d.a]" % (i, i, i))
+        C.append("  - [collector.port, p_out.a, " + ", ".join("q%d.b" % i for i in range(1, n + 1)) + "]")
+        C.append("  - [p_out.b, amb_out.port]")
+    I = ["inputs:", "  p_amb: {to: [%s]}" % ", ".join(a + ".p_set" for a in ambs),
+         "  u: {to: [%s], scale: 0.01}" % ", ".join(v + ".u" for v in valves)]
+    O = ["outputs:", "  p_1: v1.p", "  T_1: v1.T"] + (["  p_%d: v%d.p" % (n, n)] if n > 1 else [])
+    if family == "manifold":
+        O += ["  p_plenum: plenum.p", "  p_collector: collector.p"]
+    with open(path, "w") as f:
+        f.write("\n".join(L + C + I + O) + "\n")
+
+
+def scaling_cycle(path, t_end):
+    rows = ["time,p_amb,u", "0,200000,60", "2,200000,60", "2.1,250000,30", "6,250000,30", "8,180000,90",
+            "12,180000,90", "12.1,220000,50", "%g,220000,50" % t_end]
+    with open(path, "w") as f:
+        f.write("# scaling excitation: inlet pressure and valve steps and ramps (bench/run.py)\n")
+        f.write("\n".join(r for r in rows if r.startswith("time") or float(r.split(",")[0]) <= t_end) + "\n")
+
+
+def fit_exponent(xs, ys):
+    lx, ly = [math.log(x) for x in xs], [math.log(y) for y in ys]
+    mx, my = sum(lx) / len(lx), sum(ly) / len(ly)
+    sxx = sum((a - mx) ** 2 for a in lx)
+    return sum((a - mx) * (b - my) for a, b in zip(lx, ly)) / sxx if sxx > 0 else float("nan")
+
+
+def plot_scaling(results, path):
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        return None
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    for fam, mk in (("parallel", "o-"), ("manifold", "s-")):
+        pts = sorted((r["nstates"], r["cpu_time_s"]) for r in results if r.get("family") == fam and r.get("status", 0) == 0)
+        if len(pts) < 2:
+            continue
+        k = fit_exponent([p[0] for p in pts], [p[1] for p in pts])
+        ax.loglog([p[0] for p in pts], [p[1] for p in pts], mk, label="%s (slope %.2f)" % (fam, k))
+    xs = [r["nstates"] for r in results if r.get("family")]
+    if xs:
+        x0, x1 = min(xs), max(xs)
+        y0 = min(r["cpu_time_s"] for r in results if r.get("family"))
+        ax.loglog([x0, x1], [y0, y0 * x1 / x0], "k:", lw=0.8, label="linear")
+    ax.set_xlabel("number of states")
+    ax.set_ylabel("CPU time of the run [s]")
+    ax.set_title("EDL scaling: generated networks, 20 s simulated, CVODE rtol 1e-6")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    return path
+
+
+# ---- main -------------------------------------------------------------------------
+def fmt_table(results):
+    h = "%-30s %7s %6s %9s %9s %9s %8s %8s %6s %7s %8s %9s" % (
+        "case", "states", "colors", "wall_s", "cpu_s", "RTF", "steps", "rhs", "jac", "klu", "rss_MB", "err_%")
+    lines = [h, "-" * len(h)]
+    for r in results:
+        if r.get("status", 0) != 0:
+            lines.append("%-30s FAILED (%s) %s" % (r["case"], r.get("status"), " ".join(r.get("error") or [])))
+            continue
+        e = r.get("accuracy", {}).get("max_err_pct")
+        lines.append("%-30s %7d %6d %9.4f %9.4f %9.0f %8d %8d %6d %7d %8.1f %9s" % (
+            r["case"], r["nstates"], r["jacobian_colors"], r["wall_time_s"], r["cpu_time_s"],
+            r["real_time_factor"] or 0, r["steps"], r["rhs_evals"], r["jac_evals"], r["klu_factorizations"],
+            r["peak_rss_kb"] / 1024.0, "-" if e is None else "%.3f" % e))
+        if "step_cpu_us" in r:
+            s, c = r["step_us"], r["step_cpu_us"]
+            lines.append("%-30s step wall us p50 %.1f p99 %.1f p99.9 %.1f max %.0f | cpu us p50 %.1f p99 %.1f p99.9 %.1f"
+                         " | allocs in steps %d | identical %s" % (
+                             "", s["p50"], s["p99"], s["p999"], s["max"], c["p50"], c["p99"], c["p999"],
+                             r["allocs_in_steps"], r.get("identical_runs")))
+    return "\n".join(lines)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--build", default="build")
+    ap.add_argument("--reps", type=int, default=5, help="repetitions of the timed cases (median quoted)")
+    ap.add_argument("--quick", action="store_true", help="3 repetitions, short fixed-step windows, small scaling series")
+    ap.add_argument("--only", default="", help="comma-separated: engines, fixed, scaling")
+    ap.add_argument("--plot", help="write the scaling plot here (default BUILD/bench/scaling.png)")
+    a = ap.parse_args()
+    build = os.path.join(ROOT, a.build) if not os.path.isabs(a.build) else a.build
+    exe = os.path.join(build, "bench", "bench_run")
+    if not os.path.exists(exe):
+        sys.exit("bench: %s missing (make bench builds it)" % exe)
+    work = os.path.join(build, "bench", "work")
+    os.makedirs(work, exist_ok=True)
+    reps = 3 if a.quick else a.reps
+    only = set(filter(None, a.only.split(","))) or {"engines", "fixed", "scaling"}
+    results = []
+
+    def emit(r):
+        pub = {k: v for k, v in r.items() if not k.startswith("_")}
+        print(json.dumps(pub), flush=True)
+        results.append(r)
+
+    t_start = time.time()
+    for e in engines():
+        if not os.path.exists(e["cycle"]):
+            continue
+        ref = None
+        if "engines" in only or "fixed" in only:
+            ref = reference(e, exe, work, build)
+            emit(ref)
+        cases = []
+        if "engines" in only:
+            cases.append((e["name"] + "_cvode_default", ["--rtol", "1e-6", "--atol", "1e-6"], reps))
+            cases.append((e["name"] + "_cvode_fast", ["--rtol", "%g" % e["fast_tol"], "--atol", "%g" % e["fast_tol"]], reps))
+        if "fixed" in only:
+            opts = ["--fixed-step", "0.001"]
+            win = e["fixed_window"]
+            if a.quick:
+                win = min(win or 120.0, 20.0)
+            if win:
+                opts += ["--t-end", "%g" % (read_cycle_t0(e["cycle"]) + win)]
+            cases.append((e["name"] + "_fixed_1ms", opts, 2))
+        for name, opts, k in cases:
+            r = median_case(name, exe, e["model"], e["cycle"], opts, k, work, e.get("note"))
+            if r.get("status", 0) == 0 and ref and ref.get("status", 0) == 0:
+                acc = error_vs(ref["_out"], r["_out"])
+                if acc:
+                    r["accuracy"] = acc
+            emit(r)
+
+    if "scaling" in only:
+        sdir = os.path.join(build, "bench", "scaling")
+        os.makedirs(sdir, exist_ok=True)
+        t_end = 20.0
+        cyc = os.path.join(sdir, "cycle.csv")
+        scaling_cycle(cyc, t_end)
+        ns = [1, 2, 4, 8, 16] if a.quick else [1, 2, 4, 8, 16, 32, 64]
+        for fam in ("parallel", "manifold"):
+            for n in ns:
+                mp = os.path.join(sdir, "%s_%d.yaml" % (fam, n))
+                scaling_model(fam, n, mp)
+                r = median_case("scaling_%s_%d" % (fam, n), exe, mp, cyc, ["--rtol", "1e-6", "--atol", "1e-6"],
+                                max(1, reps // 2 + 1), work)
+                r["family"], r["branches"] = fam, n
+                emit(r)
+        summary = {}
+        for fam in ("parallel", "manifold"):
+            pts = [(r["nstates"], r["cpu_time_s"], r["cpu_time_s"] / max(r["steps"], 1), r["jacobian_colors"])
+                   for r in results if r.get("family") == fam and r.get("status", 0) == 0]
+            if len(pts) >= 2:
+                xs = [p[0] for p in pts]
+                big = [p for p in pts if p[0] >= 100] or pts
+                summary[fam] = dict(
+                    exponent_cpu_time=round(fit_exponent(xs, [p[1] for p in pts]), 3),
+                    exponent_cpu_time_large=round(fit_exponent([p[0] for p in big], [p[1] for p in big]), 3)
+                    if len(big) >= 2 else None,
+                    exponent_cpu_per_step=round(fit_exponent(xs, [p[2] for p in pts]), 3),
+                    exponent_colors=round(fit_exponent(xs, [p[3] for p in pts]), 3))
+        plot = plot_scaling(results, a.plot or os.path.join(build, "bench", "scaling.png"))
+        emit(dict(case="scaling_summary", exponents=summary, plot=plot))
+
+    print()
+    print(fmt_table([r for r in results if r.get("case") != "scaling_summary"]))
+    for r in results:
+        if r.get("case") == "scaling_summary":
+            print("scaling: wall time ~ nstates^k:", json.dumps(r["exponents"]))
+    print("bench: %.0f s in all; results in %s" % (time.time() - t_start, os.path.join(build, "bench", "results.json")))
+    with open(os.path.join(build, "bench", "results.json"), "w") as f:
+        json.dump([{k: v for k, v in r.items() if not k.startswith("_")} for r in results], f, indent=1)
+
+
+def read_cycle_t0(path):
+    with open(path) as f:
+        for line in f:
+            if line.startswith("#") or not line.strip():
+                continue
+            if line.startswith("time"):
+                continue
+            return float(line.split(",")[0])
+    return 0.0
+
+
+if __name__ == "__main__":
+    main()
