@@ -42,7 +42,8 @@ TURBINE = [("A_vgtmax", "A_vgtmax"), ("R_e", "R_e"), ("c_pe", "c_pe"),
            ("gamma_e", "gamma_e"), ("K_t", "K_t"), ("c_f1", "c_f1"), ("c_f2", "c_f2"),
            ("c_vgt1", "c_vgt1"), ("c_vgt2", "c_vgt2"), ("R_t", "R_t"),
            ("BSR_opt", "BSR_opt"), ("eta_tmmax", "eta_tmmax"),
-           ("c_m1", "c_mVec", 0), ("c_m2", "c_mVec", 1), ("c_m3", "c_mVec", 2)]
+           ("c_m1", "c_mVec", 0), ("c_m2", "c_mVec", 1), ("c_m3", "c_mVec", 2),
+           ("w_tlin", "w_tlin"), ("c_mlin", "c_mlin")]
 COMPRESSOR = [("R_c", "R_c"), ("R_a", "R_a"), ("c_pa", "c_pa"), ("gamma_a", "gamma_a"),
               ("c_psi2", "c_psi2"), ("c_phi2", "c_phi2"),
               ("c_wpsi1", "c_wpsiVec", 0), ("c_wpsi2", "c_wpsiVec", 1),

@@ -2,7 +2,13 @@
  * we2011.turbine — the variable-geometry turbine of the WE2011 model.
  *     PI_t   = min(p_amb / p_em, 0.9999)
  *     BSR    = clamp(R_t w_t / sqrt(2 c_pe T_em (1 - PI_t^(1-1/gamma_e))), 0, 2 BSR_opt)
- *     c_m    = c_m1 max(0, w_t - c_m2)^c_m3
+ *     c_m    = c_m1 max(0, w_t - c_m2)^c_m3            (w_t >= w_tlin)
+ *              c_mlin w_t / w_tlin                      (w_t <  w_tlin)
+ * The low-speed branch is the reference implementation's linearisation,
+ * given by w_tlin and c_mlin of the published parameter set (c_mlin is the
+ * power law's value at w_tlin): without it c_m jumps from 0 to ~1.2 within
+ * microradians per second above c_m2 (the exponent is 0.01), and the turbo
+ * speed can oscillate about c_m2 for ever.  w_tlin = 0: the power law only.
  *     eta_tm = clamp(eta_tmmax - c_m (BSR - BSR_opt)^2, 0.2, 1)
  *     f_vgt  = max(0, c_f2 + c_f1 sqrt(max(0, 1 - ((u_vgt - c_vgt2) / c_vgt1)^2)))
  *     W_t    = A_vgtmax p_em sqrt(1 - PI_t^K_t) f_vgt / sqrt(T_em R_e)
@@ -17,7 +23,7 @@
 
 enum {
     P_A_VGTMAX, P_R_E, P_C_PE, P_GAMMA_E, P_K_T, P_C_F1, P_C_F2, P_C_VGT1, P_C_VGT2, P_R_T,
-    P_BSR_OPT, P_ETA_TMMAX, P_C_M1, P_C_M2, P_C_M3, NPAR
+    P_BSR_OPT, P_ETA_TMMAX, P_C_M1, P_C_M2, P_C_M3, P_W_TLIN, P_C_MLIN, NPAR
 };
 
 typedef struct {
@@ -49,6 +55,8 @@ static const edl_param_desc params[] = {
     REAL("c_m1", "-", 1.3563440681098633, 0.0, 1e3, "efficiency curvature c_m = c_m1 max(0, w_t - c_m2)^c_m3: factor"),
     REAL("c_m2", "rad/s", 2769.2092015766916, 0.0, 1e5, "efficiency curvature: speed offset"),
     REAL("c_m3", "-", 0.010000098744565608, 0.0, 10.0, "efficiency curvature: exponent"),
+    REAL("w_tlin", "rad/s", 2796.9012935924584, 0.0, 1e5, "below this speed c_m = c_mlin w_t / w_tlin (0: power law only)"),
+    REAL("c_mlin", "-", 1.4021470818125312, 0.0, 1e3, "c_m at w_tlin, the end of the low-speed linear branch"),
 };
 
 static const edl_signal_desc inputs[] = {
@@ -88,7 +96,8 @@ static edl_status outputs(void *self, const edl_eval *ev) {
     double PI_t = we_min(amb->p / p_em, 0.9999);
     double dh_is = 1.0 - pow(PI_t, 1.0 - 1.0 / P[P_GAMMA_E]); /* isentropic drop / (c_pe T_em) */
     double BSR = we_clamp(P[P_R_T] * w_t / sqrt(2.0 * c_pe * T_em * dh_is), 0.0, 2.0 * P[P_BSR_OPT]);
-    double c_m = P[P_C_M1] * pow(we_max(0.0, w_t - P[P_C_M2]), P[P_C_M3]);
+    double c_m = w_t < P[P_W_TLIN] ? P[P_C_MLIN] * w_t / P[P_W_TLIN]
+                                   : P[P_C_M1] * pow(we_max(0.0, w_t - P[P_C_M2]), P[P_C_M3]);
     double dB = BSR - P[P_BSR_OPT];
     double eta_tm = we_clamp(P[P_ETA_TMMAX] - c_m * dB * dB, 0.2, 1.0);
     double a = (u_vgt - P[P_C_VGT2]) / P[P_C_VGT1];

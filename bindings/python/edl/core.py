@@ -366,6 +366,14 @@ class Simulation:
         n = lib.edl_sim_nstates(self._h)
         return np.ctypeslib.as_array(lib.edl_sim_states(self._h), (n,)).copy() if n else np.zeros(0)
 
+    @property
+    def nominal(self):
+        """The states' nominal scales (numpy array, in state_names order): the
+        error weights of the solver and the scale of the steady-state test."""
+        self._check()
+        n = lib.edl_sim_nstates(self._h)
+        return np.ctypeslib.as_array(lib.edl_sim_nominal(self._h), (n,)).copy() if n else np.zeros(0)
+
     def set_states(self, values):
         """Set states before the first step (dict name -> value, or a full array)."""
         self._check()

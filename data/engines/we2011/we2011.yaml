@@ -82,6 +82,8 @@ components:
     c_m1:      1.3563440681098633       # c_mVec[0]
     c_m2:      2769.2092015766916       # c_mVec[1]
     c_m3:      0.010000098744565608     # c_mVec[2]
+    w_tlin:    2796.9012935924584       # w_tlin
+    c_mlin:    1.4021470818125312       # c_mlin
   comp:
     plugin: we2011.compressor
     R_c:       0.04                     # R_c
