@@ -64,6 +64,7 @@ static int start_cvode(edl_sim *s) {
     CVodeSetUserData(s->cvode, s);
     CVodeSetErrHandlerFn(s->cvode, sun_err, s);
     s->abstol = N_VNew_Serial(s->n, s->sunctx);
+    if (s->constraints) N_VDestroy(s->constraints); /* from a fixed-step start */
     s->constraints = N_VNew_Serial(s->n, s->sunctx);
     double *at = N_VGetArrayPointer(s->abstol), *cs = N_VGetArrayPointer(s->constraints);
     int any_pos = 0;
@@ -180,17 +181,17 @@ static int fixed_step(edl_sim *s, double h) {
     for (int i = 0; i < n; i++) x[i] += h * (1.5 * k1[i] + 0.5 * k2[i]);
     s->t += h;
     s->st.steps++;
+    const double *posv = N_VGetArrayPointer(s->constraints); /* 1 for positive states */
     for (int i = 0; i < n; i++) {
+        if (isfinite(x[i]) && !(posv[i] != 0.0 && x[i] < 0)) continue;
         int c = 0;
-        int pos = is_positive(s, i, &c);
-        if (!isfinite(x[i]) || (pos && x[i] < 0)) {
-            s->fail_comp = c;
-            s->fail_state = i - s->xoff[c];
-            s->fail_t = s->t;
-            s->fail_status = EDL_ERROR;
-            s->fail_negative = isfinite(x[i]);
-            return -1;
-        }
+        is_positive(s, i, &c); /* the component, for the message */
+        s->fail_comp = c;
+        s->fail_state = i - s->xoff[c];
+        s->fail_t = s->t;
+        s->fail_status = EDL_ERROR;
+        s->fail_negative = isfinite(x[i]);
+        return -1;
     }
     step_completed(s, s->t, x);
     return 0;
@@ -198,6 +199,11 @@ static int fixed_step(edl_sim *s, double h) {
 
 static int start_fixed(edl_sim *s) {
     if (ensure_linear(s)) return -1;
+    if (!s->constraints) { /* the positive states, looked up once (not per step) */
+        s->constraints = N_VNew_Serial(s->n, s->sunctx);
+        double *cs = N_VGetArrayPointer(s->constraints);
+        for (int i = 0; i < s->n; i++) { int c; cs[i] = is_positive(s, i, &c) ? 1.0 : 0.0; }
+    }
     if (!s->kv) {
         s->kv = N_VNew_Serial(s->n, s->sunctx);
         s->bv = N_VNew_Serial(s->n, s->sunctx);
@@ -270,7 +276,8 @@ static int emit_rows_upto(edl_sim *s, double t_reached, out_ctl *oc, N_Vector tm
  * step; rows up to the current time are out), -1 on failure. */
 static int integrate(edl_sim *s, double t_end, out_ctl *oc, volatile int *stop_flag) {
     if (start(s)) return -1;
-    N_Vector tmp = N_VClone(s->yv);
+    /* a vector for output rows only: edl_sim_advance (no rows) allocates nothing */
+    N_Vector tmp = oc && oc->row ? N_VClone(s->yv) : NULL;
     int rc = 0;
     if (s->o.fixed_step > 0) {
         double h = s->o.fixed_step;
@@ -280,7 +287,7 @@ static int integrate(edl_sim *s, double t_end, out_ctl *oc, volatile int *stop_f
             if (emit_rows_upto(s, s->t, oc, tmp)) { rc = -1; break; }
             if (stop_flag && *stop_flag) { rc = 1; break; }
         }
-        N_VDestroy(tmp);
+        if (tmp) N_VDestroy(tmp);
         return rc;
     }
     while (s->t < t_end) {
@@ -314,7 +321,7 @@ static int integrate(edl_sim *s, double t_end, out_ctl *oc, volatile int *stop_f
         if (stop_flag && *stop_flag) { rc = 1; break; }
     }
     update_stats(s);
-    N_VDestroy(tmp);
+    if (tmp) N_VDestroy(tmp);
     return rc;
 }
 
