@@ -39,6 +39,69 @@ static void sun_err(int code, const char *module, const char *fn, char *msg, voi
     edl_logf(s->log, code < 0 ? EDL_LOG_DEBUG : EDL_LOG_DEBUG, "%s %s: %s", module, fn, msg);
 }
 
+/* ---- KLU on the nominal-scaled system -----------------------------------------
+ * The states span many orders of magnitude (trace-species masses of 1e-12 kg
+ * beside internal energies of 1e5 J), and so do the columns of I - gamma J.
+ * KLU scales rows only; its cheap condition estimate (min/max pivot) then
+ * reports a near-singular matrix, SUNLinSol_KLU falls back to a condest and
+ * a fresh factorisation with new pivots (and allocations) on many setups,
+ * and the pivots are chosen on badly scaled columns.  This wrapper hands
+ * KLU  D^-1 A D  (D = diag(nominal)): the Jacobian in nominal units, whose
+ * entries are rates of order one per second, and solves A x = b as
+ * (D^-1 A D)(D^-1 x) = D^-1 b.  A is scaled in place in setup: CVODE and the
+ * fixed-step mode rebuild it before every setup and never read it otherwise. */
+typedef struct { SUNLinearSolver klu; const double *nominal; } scaled_ls;
+
+static SUNLinearSolver_Type sls_type(SUNLinearSolver S) { return SUNLINEARSOLVER_DIRECT; }
+static SUNLinearSolver_ID sls_id(SUNLinearSolver S) { return SUNLINEARSOLVER_CUSTOM; }
+static int sls_init(SUNLinearSolver S) { return SUNLinSolInitialize_KLU(((scaled_ls *)S->content)->klu); }
+static int sls_setup(SUNLinearSolver S, SUNMatrix A) {
+    scaled_ls *c = S->content;
+    const sunindextype *cp = SUNSparseMatrix_IndexPointers(A), *ri = SUNSparseMatrix_IndexValues(A);
+    double *v = SUNSparseMatrix_Data(A);
+    sunindextype n = SUNSparseMatrix_Columns(A);
+    for (sunindextype j = 0; j < n; j++)
+        for (sunindextype k = cp[j]; k < cp[j + 1]; k++) v[k] *= c->nominal[j] / c->nominal[ri[k]];
+    return SUNLinSolSetup_KLU(c->klu, A);
+}
+static int sls_solve(SUNLinearSolver S, SUNMatrix A, N_Vector x, N_Vector b, sunrealtype tol) {
+    scaled_ls *c = S->content;
+    sunindextype n = N_VGetLength(x);
+    double *xv = N_VGetArrayPointer(x);
+    const double *bv = N_VGetArrayPointer(b);
+    for (sunindextype i = 0; i < n; i++) xv[i] = bv[i] / c->nominal[i];
+    int rc = SUNLinSolSolve_KLU(c->klu, A, x, x, tol);
+    for (sunindextype i = 0; i < n; i++) xv[i] *= c->nominal[i];
+    return rc;
+}
+static sunindextype sls_lastflag(SUNLinearSolver S) { return SUNLinSolLastFlag_KLU(((scaled_ls *)S->content)->klu); }
+static int sls_free(SUNLinearSolver S) {
+    if (!S) return 0;
+    scaled_ls *c = S->content;
+    if (c) { SUNLinSolFree(c->klu); free(c); }
+    S->content = NULL;
+    SUNLinSolFreeEmpty(S);
+    return 0;
+}
+
+static SUNLinearSolver scaled_klu(edl_sim *s, SUNLinearSolver klu) {
+    if (!klu) return NULL;
+    SUNLinearSolver S = SUNLinSolNewEmpty(s->sunctx);
+    scaled_ls *c = calloc(1, sizeof *c);
+    if (!S || !c) { free(c); if (S) SUNLinSolFreeEmpty(S); SUNLinSolFree(klu); return NULL; }
+    c->klu = klu;
+    c->nominal = s->nominal;
+    S->content = c;
+    S->ops->gettype = sls_type;
+    S->ops->getid = sls_id;
+    S->ops->initialize = sls_init;
+    S->ops->setup = sls_setup;
+    S->ops->solve = sls_solve;
+    S->ops->lastflag = sls_lastflag;
+    S->ops->free = sls_free;
+    return S;
+}
+
 static int ensure_linear(edl_sim *s) {
     if (s->A) return 0;
     if (!s->sunctx && SUNContext_Create(NULL, &s->sunctx)) return -1;
@@ -48,7 +111,7 @@ static int ensure_linear(edl_sim *s) {
     s->sun_rowind = malloc((size_t)(s->nnz + 1) * sizeof(sunindextype));
     for (int j = 0; j <= s->n; j++) s->sun_colptr[j] = s->colptr[j];
     for (int k = 0; k < s->nnz; k++) s->sun_rowind[k] = s->rowind[k];
-    s->LS = SUNLinSol_KLU(s->yv, s->A, s->sunctx);
+    s->LS = scaled_klu(s, SUNLinSol_KLU(s->yv, s->A, s->sunctx));
     return s->LS ? 0 : -1;
 }
 
