@@ -122,6 +122,13 @@ class SimFailed(Exception):
     pass
 
 
+class SettleInstead(Exception):
+    pass
+
+
+SETTLE_S = 600.0   # settling run [s] where libedl finds no steady state (walls, blocks settle in it)
+
+
 class Runner:
     """Simulations of model variants over the measured inputs (libedl)."""
 
@@ -133,9 +140,14 @@ class Runner:
         self._cycles = {}
         self.nsims, self.sim_time = 0, 0.0
         self.timeout = None    # set from the first simulation's time: a variant may crawl
+        self.settle = False    # start by a settling run (when the steady state is not found)
+        self.notes = []
 
-    def cycle(self, t0):
-        if t0 not in self._cycles:
+    def cycle(self, t0, settle=0.0):
+        """The measured inputs from t0 as a thinned cycle file; with settle > 0 preceded by
+        the inputs of t0 held for settle seconds (a settling run from the given states)."""
+        key = (t0, settle)
+        if key not in self._cycles:
             t = self.t
             cols = [c for c in self.inputs if c in self.data.columns]
             U = self.data[cols].to_numpy(dtype=float)
@@ -149,10 +161,12 @@ class Runner:
             p = self.tmp / f"cycle_{len(self._cycles)}.csv"
             with open(p, "w") as f:
                 f.write(",".join(["time"] + cols) + "\n")
+                if settle > 0:
+                    f.write(",".join(repr(float(v)) for v in [tt[0] - settle, *UU[0]]) + "\n")
                 for r in k:
                     f.write(",".join(repr(float(v)) for v in [tt[r], *UU[r]]) + "\n")
-            self._cycles[t0] = str(p)
-        return self._cycles[t0]
+            self._cycles[key] = str(p)
+        return self._cycles[key]
 
     def run(self, model, t0, t1, signals, fine=False):
         """Outputs of signals at the data times in [t0, t1] ({s: array}), and with fine=True
@@ -161,12 +175,28 @@ class Runner:
         dt = self.dt_fine if fine else float(np.median(np.diff(self.t)))
         w0 = time.time()
         self.nsims += 1
+        opts = {"rtol": self.rtol} if self.rtol else {}
         try:
-            opts = {"rtol": self.rtol} if self.rtol else {}
+            if self.settle:
+                raise SettleInstead()
             df = edl.Simulation(model, **opts).run(self.cycle(t0), dt_out=dt, t_end=t1, timeout=self.timeout)
-        except edl.EdlError as e:
-            self.sim_time += time.time() - w0
-            raise SimFailed(one_line(e))
+        except (edl.EdlError, SettleInstead) as e:
+            if not isinstance(e, SettleInstead) and not str(e).startswith("initialisation"):
+                self.sim_time += time.time() - w0
+                raise SimFailed(one_line(e))
+            # libedl's Newton found no steady state: settle with the first inputs held instead
+            T = dt * math.ceil(SETTLE_S / dt)
+            try:
+                df = edl.Simulation(model, init="given", **opts).run(self.cycle(t0, T), dt_out=dt, t_end=t1,
+                                                                     timeout=self.timeout)
+            except edl.EdlError as e2:
+                self.sim_time += time.time() - w0
+                raise SimFailed(one_line(e2 if isinstance(e, SettleInstead) else e))
+            if not self.settle:
+                self.settle = True
+                self.notes.append(f"libedl found no steady state at t = {t0:g} s: every simulation starts "
+                                  f"with a settling run of {T:g} s at the first inputs instead")
+            df = df[df["time"] >= t0 - 1e-9 * max(1.0, abs(t0))]
         self.sim_time += time.time() - w0
         tr = df["time"].to_numpy()
         if len(tr) < 2 or tr[-1] < t1 - 1e-6 * max(1.0, abs(t1)):
@@ -257,6 +287,7 @@ class Diagnosis:
         a = self.a
         self.data = read_data(a.data)
         try:
+            edl.Model(a.model)            # the library's own checks first (file:line messages)
             self.doc = fx.ModelDoc(a.model)
             self.model = self.doc.model()
         except (OSError, fx.EffectError) as e:
@@ -317,6 +348,8 @@ class Diagnosis:
         except SimFailed as e:
             raise ToolError(f"the model {self.a.model} fails to simulate the measured inputs of {self.a.data}: {e}")
         self.runner.timeout = max(30.0, 20.0 * self.runner.sim_time)
+        for n in self.runner.notes:
+            self.say("note: " + n)
         self.base = base
         self.fine_t, self.fine = tf, yf
         self.runner.cycle(self.cal[0])   # made before any parallel use
@@ -708,6 +741,7 @@ class Diagnosis:
             "scoring": {"score": "validation BIC relative to no effect: sum_s n_eff,s ln(MSE_s/MSE_s,before) "
                                  "+ k ln n (lower is better)", "accept_below": -BIC_STRONG,
                         "min_explained": MIN_EXPLAINED},
+            "notes": self.runner.notes,
             "simulations": self.runner.nsims, "simulation_time_s": self.runner.sim_time,
             "wall_time_s": self.wall,
         }

@@ -144,6 +144,7 @@ def run(a):
         raise ToolError("--rate must be > 0, --noise-rel and --filter-tau >= 0")
     effects, noise = read_spec(a.effects) if a.effects else ([], {})
     try:
+        edl.Model(a.model)            # the library's own checks first (file:line messages)
         doc = fx.ModelDoc(a.model)
         model = doc.model()
     except (OSError, fx.EffectError) as e:
@@ -178,7 +179,20 @@ def run(a):
         p = Path(td) / "cycle.csv"
         logged.to_csv(p, index=False, float_format="%.10g")
         try:
-            res = edl.Simulation(m2).run(str(p), dt_out=dt_fine)
+            try:
+                res = edl.Simulation(m2).run(str(p), dt_out=dt_fine)
+            except edl.EdlError as e0:
+                if not str(e0).startswith("initialisation"):
+                    raise
+                # no steady state found by libedl: settle 600 s at the first inputs instead
+                T = dt_fine * np.ceil(600.0 / dt_fine)
+                pre = logged.iloc[:1].copy()
+                pre["time"] = ts[0] - T
+                pd.concat([pre, logged]).to_csv(p, index=False, float_format="%.10g")
+                res = edl.Simulation(m2, init="given").run(str(p), dt_out=dt_fine)
+                res = res[res["time"] >= ts[0] - 1e-9].reset_index(drop=True)
+                print(f"{PROG}: note: no steady state found at the start: settled {T:g} s at the first inputs",
+                      file=sys.stderr)
         except edl.EdlError as e:
             msgs = [x.splitlines()[0] for x in e.messages if x.strip()]
             raise ToolError(f"the run of the model with the effects failed: {str(e).splitlines()[0].rstrip(':')}"

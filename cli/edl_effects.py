@@ -133,7 +133,10 @@ class ModelDoc:
     def desc(self, comp):
         pid = self.plugin(comp)
         if pid not in self._desc:
-            self._desc[pid] = edl.describe(pid)
+            try:
+                self._desc[pid] = edl.describe(pid)
+            except KeyError:
+                raise EffectError(f"component '{comp}': unknown plugin id '{pid}' (edl-inspect --list shows them)")
         return self._desc[pid]
 
     def param_desc(self, comp, sym):
