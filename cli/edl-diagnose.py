@@ -333,6 +333,11 @@ class Diagnosis:
         self.cal, self.val = cal, val
         self.span = (min(cal[0], val[0]), max(cal[1], val[1]))
         self.units = fx.output_units(m)
+        self.sim_doc = self.doc.without_unused(self.signals)   # what the simulations run
+        dropped = sorted(set(self.doc.components) - set(self.sim_doc.components))
+        if dropped:
+            self.say("simulating without the components no measured signal depends on: " + ", ".join(dropped))
+        self.sim_model = self.sim_doc.model()
 
     def masks(self, t0, t1):
         return (self.t >= t0 - 1e-9) & (self.t <= t1 + 1e-9)
@@ -344,7 +349,7 @@ class Diagnosis:
         self.dt_fine = min(self.dt, 0.1)
         self.runner = Runner(self.data, self.model.inputs, self.tmp.name, self.dt_fine)
         try:
-            base, (tf, yf) = self.runner.run(self.model, self.span[0], self.span[1], self.signals, fine=True)
+            base, (tf, yf) = self.runner.run(self.sim_model, self.span[0], self.span[1], self.signals, fine=True)
         except SimFailed as e:
             raise ToolError(f"the model {self.a.model} fails to simulate the measured inputs of {self.a.data}: {e}")
         self.runner.timeout = max(30.0, 20.0 * self.runner.sim_time)
@@ -489,7 +494,7 @@ class Diagnosis:
             vals = [q.none if q.none is not None else q.start for q in c.params]
             vals[j] = p.pert
             try:
-                y = self.runner.run(c.apply(self.doc, vals).model(), t0, t1, self.signals)
+                y = self.runner.run(c.apply(self.sim_doc, vals).model(), t0, t1, self.signals)
             except SimFailed as e:
                 return f"the perturbed model does not simulate: {e}"
             except Exception as e:  # a variant the library refuses
@@ -542,7 +547,7 @@ class Diagnosis:
                 mse = {s: float(np.mean((self.meas[s][m] - pred[s][m]) ** 2)) for s in self.signals}
             else:
                 try:
-                    y = self.runner.run(c.apply(self.doc, vals).model(), t0, t1, self.signals)
+                    y = self.runner.run(c.apply(self.sim_doc, vals).model(), t0, t1, self.signals)
                 except (SimFailed, Exception):
                     return 1e6
                 mse = {s: float(np.mean((self.meas[s][m] - y[s]) ** 2)) for s in self.signals}
@@ -620,7 +625,7 @@ class Diagnosis:
     def full_prediction(self, c, vals):
         if c.side == "output":
             return self.predict_output(c, vals)
-        return self.runner.run(c.apply(self.doc, vals).model(), self.span[0], self.span[1], self.signals)
+        return self.runner.run(c.apply(self.sim_doc, vals).model(), self.span[0], self.span[1], self.signals)
 
     # -- the whole method
     def run(self):
@@ -719,7 +724,9 @@ class Diagnosis:
             c = self.accepted["_c"]
             new_doc = c.apply(self.doc, self.accepted["_v"])
             try:
-                pred = self.runner.run(new_doc.model(), self.span[0], self.span[1], self.signals)
+                new_doc.model()   # the full new model loads
+                pred = self.runner.run(new_doc.without_unused(self.signals).model(), self.span[0], self.span[1],
+                                       self.signals)
             except SimFailed as e:
                 raise ToolError(f"the model with the accepted effect does not simulate: {e}")
             after = self.mse(pred, self.wval)

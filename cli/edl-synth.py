@@ -167,7 +167,8 @@ def run(a):
     dt = 1.0 / a.rate
     new, truth = inject(fx, doc, model, effects, signals, dt)
     try:
-        m2 = new.model()
+        new.model()                                  # the full model with the effects loads
+        m2 = new.without_unused(signals).model()     # and runs without unmeasured bookkeeping
     except edl.EdlError as e:
         raise ToolError("the model with the effects does not load: " + "; ".join(e.messages or [str(e)]))
     t = cyc["time"].to_numpy(dtype=float)

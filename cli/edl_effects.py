@@ -227,6 +227,36 @@ class ModelDoc:
         for r in moved:
             self.connect_signal(new_src, r)
 
+    def without_unused(self, keep_outputs):
+        """A copy without the signal components (no ports) that drive no other component
+        and no output in keep_outputs: bookkeeping integrals and the like, which only cost
+        solver time in a diagnosis (an unbounded integral makes the error control work)."""
+        d = self.copy()
+        while True:
+            drop = None
+            for c in d.components:
+                if d.desc(c)["ports"]:
+                    continue
+                drives = any(n and n[0].split(".")[0] == c and len(n) > 1 for n in d.connections)
+                shown = any(v.split(".")[0] == c for k, v in d.outputs.items() if k in keep_outputs)
+                if drives or shown:
+                    continue
+                sole = any(d.input_targets(n) and all(t.split(".")[0] == c for t in d.input_targets(n))
+                           for n in d.inputs)
+                if not sole:
+                    drop = c
+                    break
+            if drop is None:
+                return d
+            del d.components[drop]
+            d.data["connections"] = [n for n in ([r for r in n if r.split(".")[0] != drop] for n in d.connections)
+                                     if len(n) > 1]
+            d.data["outputs"] = {k: v for k, v in d.outputs.items() if v.split(".")[0] != drop}
+            for n in list(d.inputs):
+                tg = d.input_targets(n)
+                if any(t.split(".")[0] == drop for t in tg):
+                    d.set_input_targets(n, [t for t in tg if t.split(".")[0] != drop])
+
     # writing
     def file_params(self):
         out = []
