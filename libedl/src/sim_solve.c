@@ -145,10 +145,10 @@ static int start_cvode(edl_sim *s) {
     CVodeSetMaxNumSteps(s->cvode, 500000);
     CVodeSetMaxErrTestFails(s->cvode, 20);
     CVodeSetMaxConvFails(s->cvode, 20);
-    /* No engine model needs steps below a nanosecond; without a floor the
+    /* No engine model needs steps below a picosecond; without a floor the
      * solver can creep towards a point it cannot pass (a component failing
      * from t* on) in ever smaller accepted steps instead of failing. */
-    CVodeSetMinStep(s->cvode, 1e-9);
+    CVodeSetMinStep(s->cvode, 1e-12); /* (1e-9 refused the first steps of a stiff start) */
     if (s->o.max_step > 0) CVodeSetMaxStep(s->cvode, s->o.max_step);
     return 0;
 }
