@@ -134,7 +134,9 @@ static int start_cvode(edl_sim *s) {
     for (int c = 0; c < s->nc; c++)
         for (int j = 0; j < s->nx[c]; j++) {
             int i = s->xoff[c] + j;
-            at[i] = s->o.atol * s->nominal[i];
+            /* accumulators (bookkeeping integrals) ride along: they feed no
+             * derivative, so they get no say in the step size */
+            at[i] = (s->inst[c].d->states[j].flags & EDL_STATE_ACCUMULATOR) ? 1e30 : s->o.atol * s->nominal[i];
             cs[i] = (s->inst[c].d->states[j].flags & EDL_STATE_POSITIVE) ? 1.0 : 0.0; /* >= 0 */
             any_pos |= cs[i] != 0.0;
         }
