@@ -121,7 +121,7 @@ static int build_order(edl_sim *s, edges *E) {
 }
 
 /* ---- sparsity pattern --------------------------------------------------- */
-static int build_pattern(edl_sim *s, edges *reads, edges *nodeflows) {
+static int build_pattern(edl_sim *s, edges *reads, edges *nodeflows, uint64_t **sout, uint64_t **dep) {
     int nc = s->nc, w = (nc + 63) / 64;
     bitsets Sout = {w, calloc((size_t)nc * w, sizeof(uint64_t))};
     bitsets D = {w, calloc((size_t)nc * w, sizeof(uint64_t))};
@@ -155,8 +155,8 @@ static int build_pattern(edl_sim *s, edges *reads, edges *nodeflows) {
         }
     s->colptr[n] = nnz;
     s->nnz = nnz;
-    free(Sout.b);
-    free(D.b);
+    *sout = Sout.b; /* for build_fd_plan */
+    *dep = D.b;
     return 0;
 }
 
@@ -193,6 +193,76 @@ static void build_colors(edl_sim *s) {
     memcpy(fill, s->color_start, (s->ncolors + 1) * sizeof(int));
     for (int j = 0; j < n; j++) s->color_cols[fill[s->color[j]]++] = j;
     free(rp); free(ci); free(fill); free(mark);
+}
+
+/* The FD plan: per colour, the evaluation groups that must run again when
+ * the colour's columns are perturbed (a component whose outputs depend on a
+ * perturbed component, Sout, or did so for the previous colour, whose
+ * perturbed values are still in the buffers) and the state-holding
+ * components whose derivatives the colour reaches (D).  Everything else
+ * keeps its base-point values in the buffers, bit for bit what a full
+ * evaluation would compute again (outputs are pure in t, x, inputs).
+ * Stored after the colour offsets in color_start (the layout is read by
+ * sim_eval.c, fd_plan):
+ *   [0, nk]           colour c's columns: color_cols[cs[c] .. cs[c+1])
+ *   [nk, 2 nk]        group offsets go[c] into L
+ *   [2 nk, 3 nk]      derivative offsets do[c] into L
+ *   [3 nk, ...)       L: group indices, then component indices
+ * with nk = ncolors + 1. */
+static int build_fd_plan(edl_sim *s, const uint64_t *sout, const uint64_t *dep) {
+    int nc = s->nc, w = (nc + 63) / 64, ncol = s->ncolors, nk = ncol + 1;
+    size_t cap = 3 * (size_t)nk + (size_t)ncol * (s->ngroups + s->nwith_states) + 1;
+    int *cs = malloc(cap * sizeof(int)), *gl = malloc(((size_t)ncol * s->ngroups + 1) * sizeof(int)),
+        *dl = malloc(((size_t)ncol * s->nwith_states + 1) * sizeof(int));
+    uint64_t *A = calloc((size_t)w + 1, sizeof(uint64_t));
+    unsigned char *out = calloc((size_t)nc + 1, 1), *prev = calloc((size_t)nc + 1, 1);
+    if (!cs || !gl || !dl || !A || !out || !prev) {
+        free(cs); free(gl); free(dl); free(A); free(out); free(prev);
+        return -1;
+    }
+    memcpy(cs, s->color_start, (size_t)nk * sizeof(int));
+    int *go = cs + nk, *dof = cs + 2 * nk, ng = 0, nd = 0;
+    go[0] = dof[0] = 0;
+    for (int c = 0; c < ncol; c++) {
+        memset(A, 0, (size_t)w * sizeof(uint64_t));
+        for (int q = s->color_start[c]; q < s->color_start[c + 1]; q++) {
+            int j = s->color_cols[q], a = 0;
+            while (a < nc && !(s->nx[a] && j >= s->xoff[a] && j < s->xoff[a] + s->nx[a])) a++;
+            if (a < nc) bs_set(A, a);
+        }
+        for (int i = 0; i < nc; i++) {
+            const uint64_t *so = sout + (size_t)i * w;
+            int hit = 0;
+            for (int k = 0; k < w && !hit; k++) hit = (so[k] & A[k]) != 0;
+            out[i] = (unsigned char)hit;
+        }
+        for (int g = 0; g < s->ngroups; g++) {
+            int need = 0;
+            for (int q = 0; q < s->groups[g].len && !need; q++) {
+                int i = s->order[s->groups[g].start + q];
+                need = out[i] || prev[i];
+            }
+            if (need) gl[ng++] = g;
+        }
+        go[c + 1] = ng;
+        for (int q = 0; q < s->nwith_states; q++) {
+            int i = s->with_states[q];
+            const uint64_t *d = dep + (size_t)i * w;
+            int hit = 0;
+            for (int k = 0; k < w && !hit; k++) hit = (d[k] & A[k]) != 0;
+            if (hit) dl[nd++] = i;
+        }
+        dof[c + 1] = nd;
+        memcpy(prev, out, (size_t)nc);
+    }
+    int *L = cs + 3 * nk;
+    memcpy(L, gl, (size_t)ng * sizeof(int));
+    for (int c = 0; c <= ncol; c++) dof[c] += ng; /* derivative lists follow the group lists */
+    memcpy(L + ng, dl, (size_t)nd * sizeof(int));
+    free(s->color_start);
+    s->color_start = cs;
+    free(gl); free(dl); free(A); free(out); free(prev);
+    return 0;
 }
 
 /* ---- assembly ------------------------------------------------------------- */
@@ -412,9 +482,12 @@ edl_sim *edl_sim_create(const edl_model *m, const edl_sim_options *o, edl_log *l
     s->nx = calloc(s->nc + 1, sizeof(int));
     s->fail_comp = s->fail_state = -1;
     edges reads = {0}, nodeflows = {0};
+    uint64_t *sout = NULL, *dep = NULL;
     int bad = make_instances(s) || wire(s, &reads, &nodeflows) || build_order(s, &reads) ||
-              build_pattern(s, &reads, &nodeflows);
+              build_pattern(s, &reads, &nodeflows, &sout, &dep);
     if (!bad) build_colors(s);
+    if (!bad) bad = build_fd_plan(s, sout, dep);
+    free(sout); free(dep);
     free(reads.from); free(reads.to); free(nodeflows.from); free(nodeflows.to);
     if (!bad) bad = check_cycles(s);
     if (bad) { edl_sim_free(s); return NULL; }

@@ -120,6 +120,59 @@ int edl__rhs(edl_sim *s, double t, const double *x, double *xdot) {
     return worst;
 }
 
+/* The RHS at a point that differs from the last full evaluation (same t,
+ * inputs already applied) only in the columns of colour col, with the
+ * previous colour's perturbed values still in the buffers: only the groups
+ * and derivatives of the colour's FD plan (sim_build.c, build_fd_plan; kept
+ * after the colour offsets in color_start) run.  Rows of xdot outside the
+ * plan's derivatives are left as they were: no column of the colour reaches
+ * them. */
+static int rhs_colour(edl_sim *s, double t, const double *x, double *xdot, int col) {
+    const int nk = s->ncolors + 1, *go = s->color_start + nk, *dof = s->color_start + 2 * nk,
+              *L = s->color_start + 3 * nk;
+    s->st.rhs_evals++;
+    int worst = 0;
+    for (int q0 = go[col]; q0 < go[col + 1]; q0++) {
+        const eval_group *gr = &s->groups[L[q0]];
+        for (int pass = 0; pass < gr->passes; pass++)
+            for (int q = 0; q < gr->len; q++) {
+                int c = s->order[gr->start + q];
+                const edl_component_desc *d = s->inst[c].d;
+                double *u = s->u[c];
+                for (uint32_t j = 0; j < d->ninputs; j++) u[j] = *s->usrc[c][j];
+                edl_eval ev = {t, x + s->xoff[c], s->ports[c], u, s->y[c], NULL};
+                edl_status st = d->compute_outputs(s->inst[c].self, &ev);
+                if (pass + 1 < gr->passes && st == EDL_DISCARD) continue;
+                if (st >= EDL_DISCARD) {
+                    record_fail(s, c, -1, t, st);
+                    if (st > EDL_DISCARD) return -1;
+                    worst = 1;
+                }
+            }
+    }
+    for (int k = 0; k < s->nnodes; k++) sum_node(&s->nodes[k]);
+    for (int q = dof[col]; q < dof[col + 1]; q++) {
+        int c = L[q];
+        const edl_component_desc *d = s->inst[c].d;
+        double *u = s->u[c];
+        for (uint32_t j = 0; j < d->ninputs; j++) u[j] = *s->usrc[c][j];
+        edl_eval ev = {t, x + s->xoff[c], s->ports[c], u, s->y[c], xdot + s->xoff[c]};
+        edl_status st = d->compute_derivatives(s->inst[c].self, &ev);
+        if (st >= EDL_DISCARD) {
+            record_fail(s, c, -1, t, st);
+            if (st > EDL_DISCARD) return -1;
+            worst = 1;
+        }
+        for (int j = 0; j < s->nx[c]; j++)
+            if (!isfinite(xdot[s->xoff[c] + j])) {
+                record_fail(s, c, j, t, EDL_ERROR);
+                worst = 1;
+            }
+    }
+    if (worst) s->st.discards++;
+    return worst;
+}
+
 /* Increment for column j: sqrt(unit roundoff) * max(|x_j|, nominal_j), the
  * usual difference-quotient rule with the state's nominal scale as floor. */
 static double increment(const edl_sim *s, const double *x, int j) {
@@ -132,12 +185,16 @@ int edl__jac_fd(edl_sim *s, double t, const double *x, const double *f0, double 
     double *xp = s->tmp3, *f1 = s->tmp4;
     memcpy(xp, x, (size_t)s->n * sizeof(double));
     s->st.jac_evals++;
+    /* the base point into the buffers (f0 may come from an evaluation
+     * elsewhere), then per colour only its FD plan */
+    int st0 = edl__rhs(s, t, x, f1);
+    if (st0) return st0;
     for (int c = 0; c < s->ncolors; c++) {
         for (int q = s->color_start[c]; q < s->color_start[c + 1]; q++) {
             int j = s->color_cols[q];
             xp[j] = x[j] + increment(s, x, j);
         }
-        int st = edl__rhs(s, t, xp, f1);
+        int st = rhs_colour(s, t, xp, f1, c);
         s->fd_rhs++;
         if (st) return st;
         for (int q = s->color_start[c]; q < s->color_start[c + 1]; q++) {
