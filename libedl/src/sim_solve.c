@@ -134,9 +134,7 @@ static int start_cvode(edl_sim *s) {
     for (int c = 0; c < s->nc; c++)
         for (int j = 0; j < s->nx[c]; j++) {
             int i = s->xoff[c] + j;
-            /* accumulators (bookkeeping integrals) ride along: they feed no
-             * derivative, so they get no say in the step size */
-            at[i] = (s->inst[c].d->states[j].flags & EDL_STATE_ACCUMULATOR) ? 1e30 : s->o.atol * s->nominal[i];
+            at[i] = s->o.atol * s->nominal[i];
             cs[i] = (s->inst[c].d->states[j].flags & EDL_STATE_POSITIVE) ? 1.0 : 0.0; /* >= 0 */
             any_pos |= cs[i] != 0.0;
         }
@@ -583,6 +581,11 @@ int edl_sim_initialize(edl_sim *s, double t0) {
     s->t = t0;
     s->started = 0;
     if (s->cvode) { CVodeFree(&s->cvode); N_VDestroy(s->abstol); N_VDestroy(s->constraints); s->abstol = s->constraints = NULL; }
+    /* the settling run moved the bookkeeping integrals too: a run starts
+     * them from where they were */
+    if (!rc)
+        for (int i = 0; i < s->n; i++)
+            if (s->acc[i]) s->x[i] = x_save[i];
     if (rc) {
         int worst = -1;
         edl_logf(s->log, EDL_LOG_ERROR, "no steady state found at t = %g s; residuals |dx/dt|/nominal [1/s] per state:", t0);

@@ -27,8 +27,8 @@ static const edl_param_desc params[] = {
 };
 
 static const edl_state_desc states[] = {
-    {"m_out", "kg", 1.0, EDL_STATE_ACCUMULATOR, "net mass that left the ambient since the start (bookkeeping)"},
-    {"H_out", "J", 1.0e3, EDL_STATE_ACCUMULATOR, "net enthalpy that left the ambient since the start (bookkeeping)"},
+    {"m_out", "kg", 10.0, EDL_STATE_ACCUMULATOR, "net mass that left the ambient since the start (bookkeeping)"},
+    {"H_out", "J", 1.0e7, EDL_STATE_ACCUMULATOR, "net enthalpy that left the ambient since the start (bookkeeping)"},
 };
 
 static const edl_signal_desc inputs[] = {

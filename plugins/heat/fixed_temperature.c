@@ -18,7 +18,7 @@ static const edl_param_desc params[] = {
     {"T", "K", EDL_PARAM_REAL, 298.15, 1.0, 5000.0, NULL, 0, "temperature (used while input T_set is unconnected)"},
 };
 static const edl_state_desc states[] = {
-    {"Q_int", "J", 1.0e3, EDL_STATE_ACCUMULATOR, "heat delivered by the reservoir since the start (bookkeeping)"},
+    {"Q_int", "J", 1.0e6, EDL_STATE_ACCUMULATOR, "heat delivered by the reservoir since the start (bookkeeping)"},
 };
 static const edl_signal_desc inputs[] = {
     {"T_set", "K", "temperature; overrides parameter T when connected", NAN},

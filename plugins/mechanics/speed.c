@@ -24,7 +24,7 @@ static const edl_param_desc params[] = {
 };
 
 static const edl_state_desc states[] = {
-    {"E", "J", 1e4, EDL_STATE_ACCUMULATOR, "work supplied to the shaft since the start, integral of tau_load w"},
+    {"E", "J", 1e7, EDL_STATE_ACCUMULATOR, "work supplied to the shaft since the start, integral of tau_load w"},
 };
 
 static const edl_signal_desc inputs[] = {

@@ -2,12 +2,14 @@
  * integral (fuel mass injected, heat rejected) for balances over a run. */
 #include "edl/plugin.h"
 
-typedef struct { double k, y0; } integrator;
+typedef struct { double k, y0, nominal; } integrator;
 
-enum { P_K, P_Y0 };
+enum { P_K, P_Y0, P_NOMINAL };
 static const edl_param_desc params[] = {
     {"k", "-", EDL_PARAM_REAL, 1.0, -1e30, 1e30, NULL, 0, "gain on the input (output unit per input unit and second)"},
     {"y0", "-", EDL_PARAM_REAL, 0.0, -1e30, 1e30, NULL, 0, "initial value"},
+    {"nominal", "-", EDL_PARAM_REAL, 1.0, 1e-30, 1e30, NULL, 0,
+     "scale of the integral over a run (its absolute error tolerance is atol times this)"},
 };
 static const edl_state_desc states[] = {
     {"y", "-", 1.0, EDL_STATE_ACCUMULATOR, "the integral (bookkeeping: no derivative depends on it)"}};
@@ -19,11 +21,13 @@ static edl_status setup(void *self, const edl_host_t *host, void *ctx, const dou
     integrator *g = self;
     g->k = r[P_K];
     g->y0 = r[P_Y0];
+    g->nominal = r[P_NOMINAL];
     return EDL_OK;
 }
 
 static edl_status initial_state(void *self, double *x0, double *nominal) {
     x0[0] = ((integrator *)self)->y0;
+    nominal[0] = ((integrator *)self)->nominal;
     return EDL_OK;
 }
 

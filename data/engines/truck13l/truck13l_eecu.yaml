@@ -106,11 +106,11 @@ components:
   x_egr: {plugin: we2011.egr_fraction}
 
   # ---- bookkeeping integrals for the mass and energy balances over a run ------
-  fuel_total: {plugin: edl.signal.integrator}     # fuel injected [kg]
-  h_fuel_total: {plugin: edl.signal.integrator}   # enthalpy the fuel brought in [J]
-  q_cool_total: {plugin: edl.signal.integrator}   # heat to the engine coolant [J]
-  q_ic_total: {plugin: edl.signal.integrator}     # heat to the charge-air cooler's ram air [J]
-  q_egrc_total: {plugin: edl.signal.integrator}   # heat to the EGR cooler's coolant [J]
+  fuel_total: {plugin: edl.signal.integrator, nominal: 1}       # fuel injected [kg]
+  h_fuel_total: {plugin: edl.signal.integrator, nominal: 1e7}   # enthalpy the fuel brought in [J]
+  q_cool_total: {plugin: edl.signal.integrator, nominal: 1e7}   # heat to the engine coolant [J]
+  q_ic_total: {plugin: edl.signal.integrator, nominal: 1e7}     # heat to the charge-air cooler's ram air [J]
+  q_egrc_total: {plugin: edl.signal.integrator, nominal: 1e7}   # heat to the EGR cooler's coolant [J]
   ecu:  # engine control unit (edl.eecu.diesel) tuned for truck13l
     plugin: edl.eecu.diesel
     V_d: 0.01274
