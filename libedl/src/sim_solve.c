@@ -111,7 +111,13 @@ static int ensure_linear(edl_sim *s) {
     s->sun_rowind = malloc((size_t)(s->nnz + 1) * sizeof(sunindextype));
     for (int j = 0; j <= s->n; j++) s->sun_colptr[j] = s->colptr[j];
     for (int k = 0; k < s->nnz; k++) s->sun_rowind[k] = s->rowind[k];
-    s->LS = scaled_klu(s, SUNLinSol_KLU(s->yv, s->A, s->sunctx));
+    SUNLinearSolver klu = SUNLinSol_KLU(s->yv, s->A, s->sunctx);
+    /* AMD on A + A^T, not SUNDIALS' default COLAMD: the pattern is
+     * structurally symmetric (a component's states read each other), and
+     * AMD gives the sparser factors (truck13l: L+U 3384 entries against
+     * 3978, 65 k flops against 90 k a factorisation) */
+    if (klu) SUNLinSol_KLUSetOrdering(klu, 0);
+    s->LS = scaled_klu(s, klu);
     return s->LS ? 0 : -1;
 }
 
