@@ -103,6 +103,9 @@ int edl__rhs(edl_sim *s, double t, const double *x, double *xdot) {
     for (int q = 0; q < s->nwith_states; q++) {
         int c = s->with_states[q];
         const edl_component_desc *d = s->inst[c].d;
+        /* inputs again: a component evaluated in the first phase gathered
+         * them before the feedthrough components that feed it had run */
+        for (uint32_t j = 0; j < d->ninputs; j++) s->u[c][j] = *s->usrc[c][j];
         edl_eval ev = {t, x + s->xoff[c], s->ports[c], s->u[c], s->y[c], xdot + s->xoff[c]};
         edl_status st = d->compute_derivatives(s->inst[c].self, &ev);
         if (st >= EDL_DISCARD) {

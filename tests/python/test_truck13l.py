@@ -76,8 +76,6 @@ def test_mass_balance_closes_over_a_transient(transient):
     assert abs((m1 - m0) - m_in) <= 1e-6 * throughput
 
 
-@pytest.mark.xfail(strict=True, reason="open: the right-hand side leaks about 11 W of 60 kW "
-                   "(2e-4) at 1500 rpm; the mass balance closes to 1e-13 (docs/engines/truck13l.md)")
 def test_energy_balance_closes_over_a_transient(transient):
     """Stored energy (gas, walls, block, rotor) changes by what crosses the
     boundaries: enthalpy at the ambients, the fuel's enthalpy, shaft work
@@ -161,9 +159,7 @@ def whsc_points():
     return [dict(zip(keys, p)) for p in pts]
 
 
-@pytest.mark.parametrize("engine", [WE, pytest.param(TRUCK, marks=pytest.mark.xfail(
-    reason="open: truck13l finds no steady state at full load with the EGR closed (the dead EGR leg's "
-           "zero-flow upwinding; docs/engines/truck13l.md)"))], ids=["we2011", "truck13l"])
+@pytest.mark.parametrize("engine", [WE, TRUCK], ids=["we2011", "truck13l"])
 def test_runs_start_at_the_steady_state_of_every_whsc_point(engine):
     """From the initialisation the states move less than 1e-6 of their
     nominal scales in 1 s: the state derivatives are below 1e-6/s there."""
