@@ -71,7 +71,7 @@ $(LIBEDL): $(CORE_OBJ)
 
 # One shared object per plugins/<name>/ directory; plugins never link libedl.
 .SECONDEXPANSION:
-$(BUILD)/plugins/%.so: $$(wildcard plugins/%/*.c) $$(wildcard plugins/%/*.h) libedl/include/edl/plugin.h | deps-apt
+$(BUILD)/plugins/%.so: $$(wildcard plugins/%/*.c) $$(wildcard plugins/%/*.h) $(wildcard libedl/include/edl/*.h) | deps-apt
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS) -fvisibility=hidden -shared -o $@ $(filter %.c,$^) -lm
 

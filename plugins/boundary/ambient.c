@@ -5,7 +5,7 @@
  *   dm_out/dt = -flow.W,  dH_out/dt = -flow.H
  * (flow = net flow into the node, as summed by the host). */
 #include <math.h>
-#include "gasmix.h"
+#include "edl/gasmix.h"
 
 typedef struct {
     const edl_host_t *host;

@@ -5,7 +5,7 @@
  * W_set < 0 extracts gas at the node's own state (h, X of the node), so a
  * sink never injects enthalpy it does not hold.  Continuous through 0. */
 #include <math.h>
-#include "gasmix.h"
+#include "edl/gasmix.h"
 
 typedef struct {
     const edl_host_t *host;

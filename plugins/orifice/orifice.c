@@ -1,6 +1,6 @@
 /* edl.orifice — compressible flow through an effective area Cd A u between
  * two gas nodes (orifice_law.h), both directions, choked below PI_crit. */
-#include "orifice_law.h"
+#include "edl/orifice_law.h"
 
 typedef struct {
     const edl_host_t *host;

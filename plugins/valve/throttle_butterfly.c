@@ -17,7 +17,7 @@
  * without the shaft-diameter terms) plus a leakage area:
  *   A(phi) = (pi D^2 / 4) (1 - cos(phi_s) / cos(phi_0)) + A_leak,
  * flow with the compressible orifice law of orifice_law.h through Cd A. */
-#include "orifice_law.h"
+#include "edl/orifice_law.h"
 
 #define HALF_PI 1.57079632679489661923
 

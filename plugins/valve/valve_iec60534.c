@@ -16,7 +16,7 @@
  * Regularisation: W ~ sqrt(x) near x = 0; below x_lin W is the straight line
  * through 0 and W(x_lin); the direction follows the sign of p_a - p_b. */
 #include <string.h>
-#include "orifice_law.h"
+#include "edl/orifice_law.h"
 
 #define N6_SI (1.0 / 36000.0)
 

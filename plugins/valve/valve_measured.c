@@ -7,7 +7,7 @@
  * Partial opening scales the area:  W = phi(u) W_full(dp), u clamped to [0, 1],
  *   linear: phi = u;  quadratic: phi = u^2;  table: phi = map(u) clamped to [0, 1]. */
 #include <string.h>
-#include "orifice_law.h"
+#include "edl/orifice_law.h"
 
 typedef enum { CHAR_LINEAR = 0, CHAR_QUADRATIC, CHAR_TABLE } characteristic;
 

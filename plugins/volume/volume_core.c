@@ -1,7 +1,7 @@
 /* volume_core.c — the shared mass/energy balance of the volume components. */
 #include <math.h>
 #include <string.h>
-#include "gasmix.h"
+#include "edl/gasmix.h"
 #include "volume_core.h"
 
 #define T_REF 298.15

@@ -26,7 +26,7 @@
  *   outflow (W < 0) leaves with the volume's own gas: WX_i = W X_i, H = W h.
  * The main port "port" carries the full species vector as usual. */
 #include <math.h>
-#include "gasmix.h"
+#include "edl/gasmix.h"
 #include "volume_core.h"
 
 typedef struct {

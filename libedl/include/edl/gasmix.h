@@ -1,4 +1,5 @@
-/* gasmix.h — gas compositions and node states for the boundary plugin.
+/* edl/gasmix.h — gas compositions and node states for plugins (header only:
+ * static inline functions, so a plugin still links nothing).
  *
  * Presets as edl/media.h defines them (a plugin cannot link libedl):
  *  air:     dry air by mole N2 .7808, O2 .2095, Ar .0093, CO2 .0004;
@@ -8,8 +9,8 @@
  *             -> CO2 + y/2 H2O + (lambda - 1)(1 + y/4) O2 + inert of air.
  * Molar masses of data/thermo/nasa7.csv.  Mass fractions over EDL_NSPECIES,
  * trace species zero. */
-#ifndef EDL_BOUNDARY_GASMIX_H
-#define EDL_BOUNDARY_GASMIX_H
+#ifndef EDL_GASMIX_H
+#define EDL_GASMIX_H
 
 #include <string.h>
 #include "edl/plugin.h"

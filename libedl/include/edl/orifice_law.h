@@ -1,4 +1,5 @@
-/* orifice_law.h (valve plugin; as plugins/orifice) — compressible isentropic flow through an effective area and
+/* edl/orifice_law.h — for plugins (header only: static inline functions, so a
+ * plugin still links nothing): compressible isentropic flow through an effective area and
  * the flow writing of a two-port restriction.
  *
  * Isentropic nozzle (e.g. Heywood, Internal Combustion Engine Fundamentals,
@@ -13,8 +14,8 @@
  *   Psi = Psi(PI_lin) (1 - PI) / (1 - PI_lin),
  * continuous at PI_lin and linear in dp, so W is continuous through dp = 0
  * with a finite slope; the flow direction follows the sign of p_a - p_b. */
-#ifndef EDL_VALVE_ORIFICE_LAW_H
-#define EDL_VALVE_ORIFICE_LAW_H
+#ifndef EDL_ORIFICE_LAW_H
+#define EDL_ORIFICE_LAW_H
 
 #include <math.h>
 #include "edl/plugin.h"
