@@ -102,12 +102,59 @@ static double pct(const double *sorted, long n, double p) {
 
 static void usage(void) {
     fprintf(stderr, "usage: bench_run MODEL --cycle IN.csv [--rtol R] [--atol A] [--fixed-step H] [--max-step H]\n"
-                    "                 [--dt-out S] [--t-end T] [--init-given] [--out OUT.csv] [--json FILE]\n");
+                    "                 [--dt-out S] [--t-end T] [--init-given] [--warm-start T] [--reps N]\n"
+                    "                 [--out OUT.csv] [--json FILE]\n");
+}
+
+/* One fixed-step run from the simulation's current time to t1, step by step
+ * through edl_sim_advance; step times into tw/tc (wall, thread CPU), rows
+ * every dt_out.  Returns the solver status; *nsteps, *allocs set. */
+static int run_fixed(edl_sim *s, double h, double t1, double dt_out, rows *r, double *tw, double *tc, long *nsteps,
+                     long *allocs) {
+    int ny = r->ny, rc = 0;
+    double t0 = edl_sim_time(s);
+    on_row(r, t0, edl_sim_outputs(s), ny);
+    double next_out = t0 + dt_out;
+    double tol = 1e-9 * h + 4e-12 * (fabs(t1) + 1); /* edl_sim_advance's own end tolerance is 1e-12 (|t|+1) */
+    long kmax = (long)ceil((t1 - t0) / h - 1e-9), k = 0, n = 0;
+    /* rows every per_row steps when dt_out is a multiple of h: the sum of the
+     * steps drifts from t0 + k h by rounding, a step count does not */
+    long per_row = fabs(dt_out / h - floor(dt_out / h + 0.5)) < 1e-9 ? (long)floor(dt_out / h + 0.5) : 0;
+    alloc_count = 0;
+    while (!rc && k < kmax && edl_sim_time(s) < t1 - tol) {
+        double target = edl_sim_time(s) + h; /* one step of exactly h, as edl_sim_run takes them */
+        if (target > t1) target = t1;
+        /* the first step sets the solver up (allocates): outside the count and the times */
+        if (k == 1) { alloc_armed = 1; alloc_count = 0; }
+        double a = wall(), ac = clk(CLOCK_THREAD_CPUTIME_ID);
+        rc = edl_sim_advance(s, target);
+        double bc = clk(CLOCK_THREAD_CPUTIME_ID), b = wall();
+        if (k >= 1) { tw[n] = b - a; tc[n++] = bc - ac; }
+        k++;
+        if (per_row > 0 ? k % per_row == 0 : edl_sim_time(s) >= next_out - tol) {
+            int armed = alloc_armed;
+            alloc_armed = 0; /* output rows are not steps */
+            on_row(r, edl_sim_time(s), edl_sim_outputs(s), ny);
+            next_out += dt_out;
+            alloc_armed = armed;
+        }
+    }
+    alloc_armed = 0;
+    *allocs = alloc_count;
+    *nsteps = n;
+    return rc;
+}
+
+static edl_sim *new_sim(const edl_model *m, const edl_csv *cyc, const edl_sim_options *o, edl_log *lg) {
+    edl_sim *s = edl_sim_create(m, o, lg);
+    if (s && edl_sim_bind_cycle(s, cyc)) { edl_sim_free(s); s = NULL; }
+    return s;
 }
 
 int main(int argc, char **argv) {
     const char *model_path = NULL, *cycle_path = NULL, *out_path = NULL, *json_path = NULL;
-    double dt_out = 0.1, t_end = 0;
+    double dt_out = 0.1, t_end = 0, warm = 0;
+    int reps = 1;
     edl_sim_options o;
     edl_sim_options_default(&o);
     for (int i = 1; i < argc; i++) {
@@ -122,71 +169,105 @@ int main(int argc, char **argv) {
         else if (!strcmp(a, "--max-step") && has) o.max_step = atof(argv[++i]);
         else if (!strcmp(a, "--dt-out") && has) dt_out = atof(argv[++i]);
         else if (!strcmp(a, "--t-end") && has) t_end = atof(argv[++i]);
+        else if (!strcmp(a, "--warm-start") && has) warm = atof(argv[++i]);
+        else if (!strcmp(a, "--reps") && has) reps = atoi(argv[++i]);
         else if (!strcmp(a, "--init-given")) o.init = EDL_INIT_GIVEN;
         else if (a[0] != '-' && !model_path) model_path = a;
         else { usage(); return 2; }
     }
-    if (!model_path || !cycle_path || !(dt_out > 0)) { usage(); return 2; }
+    if (!model_path || !cycle_path || !(dt_out > 0) || reps < 1) { usage(); return 2; }
     edl_log lg = {log_stderr, NULL, 0};
     double w_load = wall();
     edl_registry *reg = edl_registry_create(&lg);
     if (reg) edl_registry_load_default(reg);
     edl_model *m = reg ? edl_model_load(model_path, reg, &lg) : NULL;
     edl_csv *cyc = m ? edl_csv_load(cycle_path, &lg) : NULL;
-    edl_sim *s = cyc ? edl_sim_create(m, &o, &lg) : NULL;
-    if (!s || edl_sim_bind_cycle(s, cyc)) { fprintf(stderr, "bench_run: cannot set up %s\n", model_path); return 1; }
+    edl_sim *s = cyc ? new_sim(m, cyc, &o, &lg) : NULL;
+    if (!s) { fprintf(stderr, "bench_run: cannot set up %s\n", model_path); return 1; }
     w_load = wall() - w_load;
     double t0 = edl_csv_col(cyc, 0)[0];
     double t1 = t_end > 0 ? t_end : edl_csv_col(cyc, 0)[edl_csv_nrows(cyc) - 1];
+    /* --warm-start T: a CVODE run (rtol = atol = 1e-6) from t0 to T gives the
+     * states the measured run starts from at T (as a HIL bench starts from a
+     * settled engine, not from a model file's guesses) */
+    double *xw = NULL;
+    int n = edl_sim_nstates(s);
+    if (warm > t0) {
+        edl_sim_options ow;
+        edl_sim_options_default(&ow);
+        ow.init = o.init;
+        edl_sim *sw = new_sim(m, cyc, &ow, &lg);
+        if (!sw || edl_sim_initialize(sw, t0) || edl_sim_advance(sw, warm)) {
+            fprintf(stderr, "bench_run: warm-start run to %g s failed\n", warm);
+            return 3;
+        }
+        xw = malloc((size_t)n * sizeof(double));
+        memcpy(xw, edl_sim_states(sw), (size_t)n * sizeof(double));
+        edl_sim_free(sw);
+        t0 = warm;
+        o.init = EDL_INIT_GIVEN;
+        edl_sim_free(s);
+        s = new_sim(m, cyc, &o, &lg);
+    }
+    if (xw) memcpy(edl_sim_states(s), xw, (size_t)n * sizeof(double));
     double w_init = wall(), c_init = cpu();
     if (edl_sim_initialize(s, t0)) { fprintf(stderr, "bench_run: no initial state for %s\n", model_path); return 3; }
     w_init = wall() - w_init;
     c_init = cpu() - c_init;
 
     int ny = edl_model_noutputs(m);
-    rows r = {0};
-    r.ny = ny;
-    r.cap = (long)((t1 - t0) / dt_out) + 3;
+    rows r = {0}, r2 = {0};
+    r.ny = r2.ny = ny;
+    r.cap = r2.cap = (long)((t1 - t0) / dt_out) + 3;
     r.v = malloc((size_t)r.cap * (ny + 1) * sizeof(double));
     /* touch the memory the run will use (no page faults in the timed part) */
     memset(r.v, 0, (size_t)r.cap * (ny + 1) * sizeof(double));
     long nsteps_max = o.fixed_step > 0 ? (long)ceil((t1 - t0) / o.fixed_step) + 2 : 0;
     double *step_t = nsteps_max ? calloc((size_t)nsteps_max, sizeof(double)) : NULL;
     double *step_c = nsteps_max ? calloc((size_t)nsteps_max, sizeof(double)) : NULL; /* thread CPU time */
+    double *min_t = NULL, *min_c = NULL, *rep_t = NULL, *rep_c = NULL;
     long nsteps = 0;
-    int rc = 0;
+    int rc = 0, identical_in_process = -1;
     long allocs_in_steps = -1, allocs_run = 0;
     double w_run, c_run;
     if (o.fixed_step > 0) {
-        double h = o.fixed_step;
-        /* first step outside the count: the solver is set up (allocated) on the first call */
         double w = wall(), c = cpu();
-        on_row(&r, edl_sim_time(s), edl_sim_outputs(s), ny);
-        double next_out = t0 + dt_out;
-        alloc_count = 0;
-        long k = 0;
-        double tol = 1e-9 * h + 4e-12 * (fabs(t1) + 1); /* edl_sim_advance's own end tolerance is 1e-12 (|t|+1) */
-        long kmax = (long)ceil((t1 - t0) / h - 1e-9);
-        while (!rc && k < kmax && edl_sim_time(s) < t1 - tol) {
-            double target = edl_sim_time(s) + h; /* one step of exactly h, as edl_sim_run takes them */
-            if (target > t1) target = t1;
-            if (k == 1) { alloc_armed = 1; alloc_count = 0; }
-            double a = wall(), ac = clk(CLOCK_THREAD_CPUTIME_ID);
-            rc = edl_sim_advance(s, target);
-            double bc = clk(CLOCK_THREAD_CPUTIME_ID), b = wall();
-            if (k >= 1) { step_t[nsteps] = b - a; step_c[nsteps++] = bc - ac; }
-            k++;
-            if (edl_sim_time(s) >= next_out - tol) {
-                alloc_armed = 0;
-                on_row(&r, edl_sim_time(s), edl_sim_outputs(s), ny);
-                next_out += dt_out;
-                if (k >= 1) alloc_armed = 1;
-            }
-        }
-        alloc_armed = 0;
-        allocs_in_steps = alloc_count;
+        rc = run_fixed(s, o.fixed_step, t1, dt_out, &r, step_t, step_c, &nsteps, &allocs_in_steps);
         w_run = wall() - w;
         c_run = cpu() - c;
+        /* --reps N: the same run N - 1 more times in this process; the step
+         * work is the same every time, so the minimum per step over the
+         * repetitions is the step's own cost without what the machine did
+         * meanwhile (preemption, interrupts, other processes' cache use) */
+        if (reps > 1 && !rc) {
+            min_t = malloc((size_t)nsteps_max * sizeof(double));
+            min_c = malloc((size_t)nsteps_max * sizeof(double));
+            rep_t = malloc((size_t)nsteps_max * sizeof(double));
+            rep_c = malloc((size_t)nsteps_max * sizeof(double));
+            memcpy(min_t, step_t, (size_t)nsteps * sizeof(double));
+            memcpy(min_c, step_c, (size_t)nsteps * sizeof(double));
+            r2.v = malloc((size_t)r2.cap * (ny + 1) * sizeof(double));
+            identical_in_process = 1;
+            for (int q = 1; q < reps; q++) {
+                edl_sim *s2 = new_sim(m, cyc, &o, &lg);
+                if (xw) memcpy(edl_sim_states(s2), xw, (size_t)n * sizeof(double));
+                long n2 = 0, al2 = 0;
+                r2.n = 0;
+                if (!s2 || edl_sim_initialize(s2, t0) ||
+                    run_fixed(s2, o.fixed_step, t1, dt_out, &r2, rep_t, rep_c, &n2, &al2) || n2 != nsteps) {
+                    identical_in_process = 0;
+                    edl_sim_free(s2);
+                    break;
+                }
+                for (long k = 0; k < nsteps; k++) {
+                    if (rep_t[k] < min_t[k]) min_t[k] = rep_t[k];
+                    if (rep_c[k] < min_c[k]) min_c[k] = rep_c[k];
+                }
+                if (r2.n != r.n || memcmp(r.v, r2.v, (size_t)r.n * (ny + 1) * sizeof(double))) identical_in_process = 0;
+                if (al2 > allocs_in_steps) allocs_in_steps = al2;
+                edl_sim_free(s2);
+            }
+        }
     } else {
         alloc_count = 0;
         alloc_armed = 1;
@@ -233,14 +314,19 @@ int main(int argc, char **argv) {
                "\"klu_factorizations\": %ld, \"err_test_fails\": %ld, \"nonlin_conv_fails\": %ld, \"discards\": %ld,\n",
             st.steps, st.rhs_evals, st.jac_evals, st.lin_setups, st.klu_factorizations, st.err_test_fails,
             st.nonlin_conv_fails, st.discards);
-    fprintf(j, " \"allocs_run\": %ld, \"allocs_in_steps\": %ld,\n", allocs_run, allocs_in_steps);
-    for (int which = 0; which < 2 && nsteps > 0; which++) {
+    fprintf(j, " \"allocs_run\": %ld, \"allocs_in_steps\": %ld, \"reps_in_process\": %d, "
+               "\"identical_in_process\": %d, \"warm_start\": %g,\n",
+            allocs_run, allocs_in_steps, reps, identical_in_process, warm);
+    const char *names[4] = {"step_us", "step_cpu_us", "step_us_min", "step_cpu_us_min"};
+    double *arrs[4] = {step_t, step_c, min_t, min_c};
+    for (int which = 0; which < 4 && nsteps > 0; which++) {
+        if (!arrs[which]) continue;
         double *srt = malloc((size_t)nsteps * sizeof(double)), sum = 0;
-        memcpy(srt, which ? step_c : step_t, (size_t)nsteps * sizeof(double));
+        memcpy(srt, arrs[which], (size_t)nsteps * sizeof(double));
         qsort(srt, (size_t)nsteps, sizeof(double), cmp_d);
         for (long q = 0; q < nsteps; q++) sum += srt[q];
         fprintf(j, " \"%s\": {\"n\": %ld, \"mean\": %.4f, \"p50\": %.4f, \"p99\": %.4f, \"p999\": %.4f, \"max\": %.4f},\n",
-                which ? "step_cpu_us" : "step_us", nsteps, 1e6 * sum / (double)nsteps, 1e6 * pct(srt, nsteps, 50),
+                names[which], nsteps, 1e6 * sum / (double)nsteps, 1e6 * pct(srt, nsteps, 50),
                 1e6 * pct(srt, nsteps, 99), 1e6 * pct(srt, nsteps, 99.9), 1e6 * srt[nsteps - 1]);
         free(srt);
     }
@@ -249,6 +335,7 @@ int main(int argc, char **argv) {
     free(r.v);
     free(step_t);
     free(step_c);
+    free(min_t); free(min_c); free(rep_t); free(rep_c); free(r2.v); free(xw);
     edl_sim_free(s);
     edl_csv_free(cyc);
     edl_model_free(m);

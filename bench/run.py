@@ -16,7 +16,13 @@ Cases
 Error metric (per signal s, pressures p_*, flows W_*, speeds w_t/n_t/n_e):
   e_s = max_t |y_s(t) - y_ref,s(t)| / max(range(y_ref,s), 0.01 mean|y_ref,s|)
 on the common 0.1 s output grid, in %; a case reports max_s e_s and the
-signal where it is reached.  Peak memory: ru_maxrss of the child (os.wait4).
+signal where it is reached, and the same with the 99th percentile over time
+in place of the maximum (p99_err_pct: tells a single event from a general
+error).  Peak memory: VmHWM of the child (its own high-water mark; the
+child's ru_maxrss from os.wait4 is kept as ru_maxrss_kb, but it also counts
+the forked Python image before the exec).  CPU time (CLOCK_PROCESS_CPUTIME_ID
+of the child) is quoted beside wall time: on a shared machine wall time also
+counts the time the run waited for a core.
 """
 import argparse
 import json
@@ -31,20 +37,31 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
 def engines():
-    """The engines and cycles measured.  truck13l runs the WHTC with its EECU
-    once data/cycles/whtc_truck13l.csv exists; until then the open-loop
-    actuator model over the WHTC of the same-hardware we2011 engine."""
+    """The engines and cycles measured.
+    truck13l_whtc:   truck13l with its EECU over its WHTC (torque demand) once
+                     data/cycles/whtc_truck13l.csv exists, else the open-loop model over
+                     the WHTC of the same-hardware we2011 (actuator schedules);
+    truck13l_openloop: the open-loop truck13l over whtc_we2011.csv, fixed step only
+                     (a second truck-size fixed-step figure);
+    we2011_steps:    we2011 over its 20 min step-and-ramp excitation.
+    Fixed-step runs start warm (fixed_warm: states of a CVODE run to that time) and
+    cover fixed_window seconds (None: the whole cycle)."""
     d = lambda *p: os.path.join(ROOT, "data", *p)
     out = []
     eecu, whtc = d("engines", "truck13l", "truck13l_eecu.yaml"), d("cycles", "whtc_truck13l.csv")
+    openloop = d("engines", "truck13l", "truck13l.yaml")
     if os.path.exists(eecu) and os.path.exists(whtc):
-        out.append(dict(name="truck13l_whtc", model=eecu, cycle=whtc, fast_tol=1e-4, fixed_window=60.0))
-    elif os.path.exists(d("engines", "truck13l", "truck13l.yaml")):
-        out.append(dict(name="truck13l_whtc", model=d("engines", "truck13l", "truck13l.yaml"),
-                        cycle=d("cycles", "whtc_we2011.csv"), fast_tol=1e-4, fixed_window=60.0,
+        out.append(dict(name="truck13l_whtc", model=eecu, cycle=whtc, fast_tol=1e-5, fixed_window=60.0,
+                        fixed_warm=30.0))
+        if os.path.exists(openloop):
+            out.append(dict(name="truck13l_openloop", model=openloop, cycle=d("cycles", "whtc_we2011.csv"),
+                            fast_tol=1e-5, fixed_window=60.0, fixed_warm=30.0, only="fixed"))
+    elif os.path.exists(openloop):
+        out.append(dict(name="truck13l_whtc", model=openloop, cycle=d("cycles", "whtc_we2011.csv"), fast_tol=1e-5,
+                        fixed_window=60.0, fixed_warm=30.0,
                         note="open-loop truck13l.yaml over whtc_we2011.csv (whtc_truck13l.csv not there yet)"))
     out.append(dict(name="we2011_steps", model=d("engines", "we2011", "we2011.yaml"),
-                    cycle=d("cycles", "we2011_steps.csv"), fast_tol=1e-5, fixed_window=None))
+                    cycle=d("cycles", "we2011_steps.csv"), fast_tol=1e-5, fixed_window=None, fixed_warm=None))
     return out
 
 
@@ -65,23 +82,27 @@ def read_csv(path):
 def error_vs(ref_path, path):
     """max over key signals of the range-normalised max error [%], and where."""
     ref, d = read_csv(ref_path), read_csv(path)
-    tr, td = ref["time"], d["time"]
-    worst, where, per = 0.0, "", {}
-    # the two runs share the output grid (same t0, dt_out); match by index up to the shorter
-    n = min(len(tr), len(td))
-    if n == 0 or any(abs(tr[i] - td[i]) > 1e-6 for i in (0, n - 1)):
+    worst, where, per, p99 = 0.0, "", {}, {}
+    # rows at the same times (the 0.1 s grid; a warm-started or shorter run covers part of it)
+    at = {round(t, 6): i for i, t in enumerate(ref["time"])}
+    pairs = [(at[round(t, 6)], j) for j, t in enumerate(d["time"]) if round(t, 6) in at]
+    if len(pairs) < 2:
         return None
+    n = len(pairs)
     for c in ref:
         if c == "time" or c not in d or not is_key_signal(c):
             continue
-        yr, y = ref[c][:n], d[c][:n]
+        yr, y = [ref[c][i] for i, _ in pairs], [d[c][j] for _, j in pairs]
         rng = max(yr) - min(yr)
         scale = max(rng, 0.01 * sum(abs(v) for v in yr) / n, 1e-300)
-        e = 100.0 * max(abs(a - b) for a, b in zip(y, yr)) / scale
+        errs = sorted(abs(a - b) for a, b in zip(y, yr))
+        e = 100.0 * errs[-1] / scale
         per[c] = round(e, 4)
+        p99[c] = round(100.0 * errs[min(len(errs) - 1, int(0.99 * len(errs)))] / scale, 4)
         if e > worst or not where:
             worst, where = e, c
-    return dict(max_err_pct=round(worst, 4), worst_signal=where, err_pct=per)
+    return dict(max_err_pct=round(worst, 4), worst_signal=where, err_pct=per,
+                p99_err_pct=max(p99.values()) if p99 else None, p99_err_pct_by_signal=p99)
 
 
 def run_once(exe, model, cycle, opts, out, js):
@@ -129,7 +150,9 @@ def median_case(name, exe, model, cycle, opts, reps, work, note=None):
     # (os.wait4) also counts the forked Python image before the exec, so it is kept aside
     res["peak_rss_kb"] = int(med("vm_hwm_kb"))
     res["ru_maxrss_kb"] = int(med("maxrss_kb_child"))
-    for key in ("step_us", "step_cpu_us"):
+    if "identical_in_process" in r0:
+        res["identical_in_process"] = r0["identical_in_process"]
+    for key in ("step_us", "step_cpu_us", "step_us_min", "step_cpu_us_min"):
         if key in r0:
             res[key] = {q: round(statistics.median(r[key][q] for r in runs), 3)
                         for q in ("mean", "p50", "p99", "p999", "max")}
@@ -140,6 +163,30 @@ def median_case(name, exe, model, cycle, opts, reps, work, note=None):
     if note:
         res["note"] = note
     return res
+
+
+def linear_cp_variant(model, work):
+    """The model with `medium: linear_cp` (the cheap medium: cp linear in T per
+    segment, explicit T(h)) in the work directory, map paths made absolute by
+    writing it through the bindings; None when the model is not on nasa7."""
+    with open(model) as f:
+        text = f.read()
+    if "\nmedium: nasa7" not in text:
+        return None
+    try:
+        sys.path.insert(0, os.path.join(ROOT, "bindings", "python"))
+        import edl
+        out = os.path.join(work, os.path.basename(model).replace(".yaml", "_linear_cp.yaml"))
+        edl.Model(model).save(out)
+        with open(out) as f:
+            t = f.read()
+        t = t.replace("medium: nasa7", "medium: linear_cp", 1)
+        with open(out, "w") as f:
+            f.write(t)
+        return out
+    except Exception as ex:  # the bindings are optional for the bench
+        print("bench: no linear_cp variant of %s (%s)" % (model, ex), file=sys.stderr)
+        return None
 
 
 REF_TOL = "1e-8"
@@ -164,10 +211,10 @@ def inputs_key(e, build):
     return h.hexdigest()[:16]
 
 
-def reference(e, exe, work, build):
+def reference(e, exe, work, build, t_end=None):
     """The tight-tolerance run (rtol = atol = REF_TOL), reused while its inputs are unchanged."""
     name = e["name"] + "_reference"
-    key = inputs_key(e, build)
+    key = inputs_key(e, build) + ("_to%g" % t_end if t_end else "")
     cache = os.path.join(work, "%s.%s.result.json" % (name, key))
     if os.path.exists(cache):
         with open(cache) as f:
@@ -175,7 +222,8 @@ def reference(e, exe, work, build):
         if os.path.exists(r.get("_out", "")):
             r["cached"] = True
             return r
-    r = median_case(name, exe, e["model"], e["cycle"], ["--rtol", REF_TOL, "--atol", REF_TOL], 1, work, e.get("note"))
+    opts = ["--rtol", REF_TOL, "--atol", REF_TOL] + (["--t-end", "%g" % t_end] if t_end else [])
+    r = median_case(name, exe, e["model"], e["cycle"], opts, 1, work, e.get("note"))
     if r.get("status", 0) == 0:
         keep = os.path.join(work, "%s.%s.csv" % (name, key))
         os.replace(r["_out"], keep)
@@ -262,13 +310,20 @@ def plot_scaling(results, path):
         import matplotlib.pyplot as plt
     except ImportError:
         return None
-    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(10.5, 4.3))
     for fam, mk in (("parallel", "o-"), ("manifold", "s-")):
-        pts = sorted((r["nstates"], r["cpu_time_s"]) for r in results if r.get("family") == fam and r.get("status", 0) == 0)
-        if len(pts) < 2:
+        rs = sorted((r for r in results if r.get("family") == fam and r.get("status", 0) == 0),
+                    key=lambda r: r["nstates"])
+        if len(rs) < 2:
             continue
-        k = fit_exponent([p[0] for p in pts], [p[1] for p in pts])
-        ax.loglog([p[0] for p in pts], [p[1] for p in pts], mk, label="%s (slope %.2f)" % (fam, k))
+        xs = [r["nstates"] for r in rs]
+        k = fit_exponent(xs, [r["cpu_time_s"] for r in rs])
+        ax.loglog(xs, [r["cpu_time_s"] for r in rs], mk, label="%s: CPU time (slope %.2f)" % (fam, k))
+        ks = fit_exponent(xs, [r["cpu_time_s"] / max(r["steps"], 1) for r in rs])
+        ax2.loglog(xs, [1e6 * r["cpu_time_s"] / max(r["steps"], 1) for r in rs], mk,
+                   label="%s: per step (slope %.2f)" % (fam, ks))
+        ax2.loglog(xs, [r["jacobian_colors"] for r in rs], mk.replace("-", ":"), alpha=0.5,
+                   label="%s: Jacobian colours" % fam)
     xs = [r["nstates"] for r in results if r.get("family")]
     if xs:
         x0, x1 = min(xs), max(xs)
@@ -276,34 +331,82 @@ def plot_scaling(results, path):
         ax.loglog([x0, x1], [y0, y0 * x1 / x0], "k:", lw=0.8, label="linear")
     ax.set_xlabel("number of states")
     ax.set_ylabel("CPU time of the run [s]")
-    ax.set_title("EDL scaling: generated networks, 20 s simulated, CVODE rtol 1e-6")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend()
+    ax.set_title("generated networks, 20 s simulated, rtol 1e-6")
+    ax2.set_xlabel("number of states")
+    ax2.set_ylabel("CPU us per step  /  colours")
+    ax2.set_title("cost per step and Jacobian colours")
+    for a_ in (ax, ax2):
+        a_.grid(True, which="both", alpha=0.3)
+        a_.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     return path
 
 
 # ---- main -------------------------------------------------------------------------
+def targets(results):
+    """The issue's targets (figures, not tests), judged on the medians."""
+    ok = lambda r: r.get("status", 0) == 0
+    by = {r["case"]: r for r in results if "case" in r}
+    out = {}
+
+    def best(prefix, limit_s):
+        cands = [r for n, r in by.items() if n.startswith(prefix) and "_cvode_" in n and ok(r)
+                 and r.get("accuracy", {}).get("max_err_pct", 1e9) <= 1.0]
+        if not cands:
+            return "no case within 1 % error"
+        r = min(cands, key=lambda r: r["wall_time_s"])
+        return "%s: wall %.3f s, cpu %.3f s (limit %g s) -> %s" % (
+            r["case"], r["wall_time_s"], r["cpu_time_s"], limit_s, "MET" if r["wall_time_s"] <= limit_s else
+            ("met on CPU time only" if r["cpu_time_s"] <= limit_s else "NOT MET"))
+    out["truck13l_whtc_under_1s"] = best("truck13l_whtc", 1.0)
+    out["we2011_20min_under_0.1s"] = best("we2011_steps", 0.1)
+    for n, r in by.items():
+        if n.endswith("_fixed_1ms") and not ok(r):
+            out[n] = "FAILED: %s" % " ".join(r.get("error") or [])
+        if n.endswith("_fixed_1ms") and ok(r) and "step_us" in r:
+            p, pc = r["step_us"]["p999"], r["step_cpu_us"]["p999"]
+            pm = r.get("step_us_min", {}).get("p999")
+            verdict = "MET" if p <= 20 else ("met by the step's own cost (per-step minimum of the in-process "
+                                             "repetitions), not on this shared machine's raw wall time"
+                                             if pm is not None and pm <= 20 else "NOT MET")
+            out[n + "_p999_under_20us"] = "wall p99.9 %.1f us, cpu p99.9 %.1f us, per-step minimum p99.9 %s us -> %s" % (
+                p, pc, "-" if pm is None else "%.1f" % pm, verdict)
+            out[n + "_no_alloc_in_step"] = "%d allocations in %d steps -> %s" % (
+                r["allocs_in_steps"], r["steps"], "MET" if r["allocs_in_steps"] == 0 else "NOT MET")
+            out[n + "_bit_identical"] = "%s (two processes: %s, repetitions in one process: %s)" % (
+                "MET" if r.get("identical_runs") and r.get("identical_in_process", 1) != 0 else "NOT MET",
+                r.get("identical_runs"), {1: True, 0: False}.get(r.get("identical_in_process"), "-"))
+            e = r.get("accuracy", {}).get("max_err_pct")
+            out[n + "_within_1pct"] = "n/a" if e is None else "%.3f %% (%s) -> %s" % (
+                e, r["accuracy"]["worst_signal"], "MET" if e <= 1.0 else "NOT MET")
+    return out
+
+
 def fmt_table(results):
-    h = "%-30s %7s %6s %9s %9s %9s %8s %8s %6s %7s %8s %9s" % (
-        "case", "states", "colors", "wall_s", "cpu_s", "RTF", "steps", "rhs", "jac", "klu", "rss_MB", "err_%")
+    h = "%-34s %6s %6s %9s %9s %8s %8s %9s %7s %7s %7s %8s %8s" % (
+        "case", "states", "colors", "wall_s", "cpu_s", "RTF", "steps", "rhs", "jac", "klu", "rss_MB", "err_%", "p99err_%")
     lines = [h, "-" * len(h)]
     for r in results:
         if r.get("status", 0) != 0:
             lines.append("%-30s FAILED (%s) %s" % (r["case"], r.get("status"), " ".join(r.get("error") or [])))
             continue
         e = r.get("accuracy", {}).get("max_err_pct")
-        lines.append("%-30s %7d %6d %9.4f %9.4f %9.0f %8d %8d %6d %7d %8.1f %9s" % (
+        e99 = r.get("accuracy", {}).get("p99_err_pct")
+        lines.append("%-34s %6d %6d %9.4f %9.4f %8.0f %8d %9d %7d %7d %7.1f %8s %8s" % (
             r["case"], r["nstates"], r["jacobian_colors"], r["wall_time_s"], r["cpu_time_s"],
             r["real_time_factor"] or 0, r["steps"], r["rhs_evals"], r["jac_evals"], r["klu_factorizations"],
-            r["peak_rss_kb"] / 1024.0, "-" if e is None else "%.3f" % e))
+            r["peak_rss_kb"] / 1024.0, "-" if e is None else "%.3f" % e, "-" if e99 is None else "%.3f" % e99))
         if "step_cpu_us" in r:
             s, c = r["step_us"], r["step_cpu_us"]
-            lines.append("%-30s step wall us p50 %.1f p99 %.1f p99.9 %.1f max %.0f | cpu us p50 %.1f p99 %.1f p99.9 %.1f"
+            lines.append("%-34s step wall us p50 %.1f p99 %.1f p99.9 %.1f max %.0f | cpu us p50 %.1f p99 %.1f p99.9 %.1f"
                          " | allocs in steps %d | identical %s" % (
                              "", s["p50"], s["p99"], s["p999"], s["max"], c["p50"], c["p99"], c["p999"],
                              r["allocs_in_steps"], r.get("identical_runs")))
+            if "step_us_min" in r:
+                m_ = r["step_us_min"]
+                lines.append("%-34s per-step minimum of the repetitions: wall us p50 %.1f p99 %.1f p99.9 %.1f max %.1f" % (
+                    "", m_["p50"], m_["p99"], m_["p999"], m_["max"]))
     return "\n".join(lines)
 
 
@@ -335,23 +438,44 @@ def main():
         if not os.path.exists(e["cycle"]):
             continue
         ref = None
-        if "engines" in only or "fixed" in only:
+        t0 = read_cycle_t0(e["cycle"])
+        fixed_end = None
+        if e["fixed_window"]:
+            win = min(e["fixed_window"], 20.0) if a.quick else e["fixed_window"]
+            fixed_end = t0 + (e["fixed_warm"] or 0.0) + win
+        if e.get("only") == "fixed":
+            if "fixed" not in only:
+                continue
+            # a reference over the fixed-step window only
+            ref = reference(e, exe, work, build, t_end=fixed_end)
+            emit(ref)
+        elif "engines" in only or "fixed" in only:
             ref = reference(e, exe, work, build)
             emit(ref)
         cases = []
-        if "engines" in only:
+        if "engines" in only and e.get("only") != "fixed":
             cases.append((e["name"] + "_cvode_default", ["--rtol", "1e-6", "--atol", "1e-6"], reps))
             cases.append((e["name"] + "_cvode_fast", ["--rtol", "%g" % e["fast_tol"], "--atol", "%g" % e["fast_tol"]], reps))
         if "fixed" in only:
-            opts = ["--fixed-step", "0.001"]
-            win = e["fixed_window"]
-            if a.quick:
-                win = min(win or 120.0, 20.0)
-            if win:
-                opts += ["--t-end", "%g" % (read_cycle_t0(e["cycle"]) + win)]
+            # 3 repetitions in one process (per-step minimum: the step's own cost),
+            # a second process for the bit-for-bit comparison of two runs
+            opts = ["--fixed-step", "0.001", "--reps", "1" if a.quick else "3"]
+            if e["fixed_warm"]:
+                opts += ["--warm-start", "%g" % (t0 + e["fixed_warm"])]
+            if fixed_end:
+                opts += ["--t-end", "%g" % fixed_end]
+            elif a.quick:
+                opts += ["--t-end", "%g" % (t0 + 20.0)]
             cases.append((e["name"] + "_fixed_1ms", opts, 2))
-        for name, opts, k in cases:
-            r = median_case(name, exe, e["model"], e["cycle"], opts, k, work, e.get("note"))
+        if "engines" in only and e.get("only") != "fixed":
+            lcp = linear_cp_variant(e["model"], work)
+            if lcp:
+                cases.append((e["name"] + "_cvode_fast_linear_cp",
+                              ["--rtol", "%g" % e["fast_tol"], "--atol", "%g" % e["fast_tol"]], reps, lcp))
+        for case in cases:
+            name, opts, k = case[:3]
+            model = case[3] if len(case) > 3 else e["model"]
+            r = median_case(name, exe, model, e["cycle"], opts, k, work, e.get("note"))
             if r.get("status", 0) == 0 and ref and ref.get("status", 0) == 0:
                 acc = error_vs(ref["_out"], r["_out"])
                 if acc:
@@ -389,8 +513,12 @@ def main():
         plot = plot_scaling(results, a.plot or os.path.join(build, "bench", "scaling.png"))
         emit(dict(case="scaling_summary", exponents=summary, plot=plot))
 
+    emit(dict(case="targets", **targets(results)))
     print()
-    print(fmt_table([r for r in results if r.get("case") != "scaling_summary"]))
+    print(fmt_table([r for r in results if r.get("case") not in ("scaling_summary", "targets")]))
+    for k, v in results[-1].items():
+        if k != "case":
+            print("target %-34s %s" % (k, v))
     for r in results:
         if r.get("case") == "scaling_summary":
             print("scaling: wall time ~ nstates^k:", json.dumps(r["exponents"]))

@@ -10,3 +10,8 @@ $(BENCH_RUN): bench/bench_run.c $(LIBEDL) $(CORE_HDR)
 
 bench-build: $(BENCH_RUN)
 build: $(BENCH_RUN)
+
+# make bench-quick: 3 repetitions, 20 s fixed-step windows, a shorter scaling series.
+.PHONY: bench-quick
+bench-quick: deps build
+	@$(PY) bench/run.py --build $(BUILD) --quick
