@@ -290,9 +290,16 @@ static void parse_inputs(ctx_t *c, edl_model *m, yaml_node_t *map) {
                         ERR(c, line_of(v), "input '%s': %s must be a number", in->name, key);
                     else if (key[0] == 's') in->scale = x;
                     else in->offset = x;
+                } else if (key && strcmp(key, "range") == 0) {
+                    yaml_node_item_t *it = v->type == YAML_SEQUENCE_NODE ? v->data.sequence.items.start : NULL;
+                    if (!it || v->data.sequence.items.top - it != 2 ||
+                        parse_real(scalar(node(c, it[0])), &in->lo) ||
+                        parse_real(scalar(node(c, it[1])), &in->hi) || !(in->lo <= in->hi))
+                        ERR(c, line_of(v), "input '%s': range must be [min, max] with min <= max", in->name);
+                    else { in->has_range = 1; in->range_line = line_of(v); }
                 } else if (key && strcmp(key, "unit") == 0) {
                     /* documentation only */
-                } else ERR(c, line_of(node(c, q->key)), "input '%s': expected 'to', 'default', 'scale', 'offset' or 'unit'", in->name);
+                } else ERR(c, line_of(node(c, q->key)), "input '%s': expected 'to', 'default', 'range', 'scale', 'offset' or 'unit'", in->name);
             }
         } else ERR(c, line_of(vn), "input '%s': expected a target 'component.input'", in->name);
         if (in->n == 0) ERR(c, in->line, "input '%s' feeds nothing", in->name);
@@ -544,6 +551,10 @@ int edl_model_input_default(const edl_model *m, int i, double *v) {
     if (m->inputs[i].has_def) *v = m->inputs[i].def;
     return m->inputs[i].has_def;
 }
+int edl_model_input_range(const edl_model *m, int i, double *lo, double *hi) {
+    if (m->inputs[i].has_range) { *lo = m->inputs[i].lo; *hi = m->inputs[i].hi; }
+    return m->inputs[i].has_range;
+}
 int edl_model_noutputs(const edl_model *m) { return m->noutputs; }
 const char *edl_model_output_name(const edl_model *m, int i) { return m->outputs[i].name; }
 int edl_model_find_output(const edl_model *m, const char *name) {
@@ -626,6 +637,7 @@ int edl_model_write(const edl_model *m, const char *path, edl_log *log) {
         if (m->inputs[i].has_def) fprintf(f, "    default: %.17g\n", m->inputs[i].def);
         if (m->inputs[i].scale != 1.0) fprintf(f, "    scale: %.17g\n", m->inputs[i].scale);
         if (m->inputs[i].offset != 0.0) fprintf(f, "    offset: %.17g\n", m->inputs[i].offset);
+        if (m->inputs[i].has_range) fprintf(f, "    range: [%.17g, %.17g]\n", m->inputs[i].lo, m->inputs[i].hi);
     }
     if (m->noutputs) fprintf(f, "\noutputs:\n");
     for (int i = 0; i < m->noutputs; i++) {

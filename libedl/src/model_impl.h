@@ -35,6 +35,9 @@ typedef struct {
     int has_def;
     double def;      /* in the input's own unit (before scale/offset) */
     double scale, offset; /* value seen by the components: scale*u + offset */
+    int has_range;
+    double lo, hi;   /* valid range of the cycle values (input's own unit) */
+    int range_line;
     int line;
 } model_input;
 

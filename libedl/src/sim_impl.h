@@ -49,6 +49,7 @@ struct edl_sim {
     double *in_comp;          /* as the components see them: scale*in_val + offset */
     const edl_csv *cycle;
     int *in_col; int cyc_row;
+    int row_checked;          /* cycle rows below this index passed the inputs' ranges */
     /* model outputs */
     const double **out_src; double *out_val;
     /* sparsity and colouring */

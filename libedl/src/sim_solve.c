@@ -218,6 +218,34 @@ static double next_breakpoint(const edl_sim *s, double t) {
     return r < nr ? tt[r] : INFINITY;
 }
 
+/* Cycle rows are checked against the inputs' ranges (model file 'range:')
+ * as the run reaches them: every row the interpolation up to t uses, those
+ * before t and the first at or after it.  A run stops at the first bad row
+ * and keeps its results before it. */
+static int check_rows_upto(edl_sim *s, double t) {
+    const edl_csv *c = s->cycle;
+    if (!c) return 0;
+    const double *tt = edl_csv_col(c, 0);
+    int nr = edl_csv_nrows(c);
+    while (s->row_checked < nr && !(s->row_checked > 0 && tt[s->row_checked - 1] >= t)) {
+        int r = s->row_checked;
+        for (int i = 0; i < s->m->ninputs; i++) {
+            const model_input *in = &s->m->inputs[i];
+            if (!in->has_range || s->in_col[i] < 0) continue;
+            double v = edl_csv_col(c, s->in_col[i])[r];
+            if (!(v >= in->lo && v <= in->hi)) {
+                edl_logf(s->log, EDL_LOG_ERROR,
+                         "%s:%d: input '%s' = %g is outside the model's range [%g, %g] (%s:%d)",
+                         edl_csv_name(c), edl_csv_line(c, r), in->name, v, in->lo, in->hi,
+                         s->m->file, in->range_line);
+                return -1;
+            }
+        }
+        s->row_checked++;
+    }
+    return 0;
+}
+
 /* ---- fixed step: ROS2 (Verwer et al. 1999), gamma = 1 + 1/sqrt(2):
  *   (I - g h J) k1 = f(t, x)
  *   (I - g h J) k2 = f(t + h, x + h k1) - 2 k1
@@ -352,6 +380,7 @@ static int integrate(edl_sim *s, double t_end, out_ctl *oc, volatile int *stop_f
         double h = s->o.fixed_step;
         while (s->t < t_end - 1e-12 * (fabs(t_end) + 1)) {
             double hh = fmin(h, t_end - s->t);
+            if (check_rows_upto(s, s->t + hh)) { rc = -1; break; }
             if (fixed_step(s, hh)) { edl__fail_message(s, "fixed-step integration failed"); rc = -1; break; }
             if (emit_rows_upto(s, s->t, oc, tmp)) { rc = -1; break; }
             if (stop_flag && *stop_flag) { rc = 1; break; }
@@ -362,6 +391,7 @@ static int integrate(edl_sim *s, double t_end, out_ctl *oc, volatile int *stop_f
     while (s->t < t_end) {
         double bp = next_breakpoint(s, s->t);
         double stop = bp < t_end ? bp : t_end;
+        if (check_rows_upto(s, stop)) { rc = -1; break; }
         CVodeSetStopTime(s->cvode, stop);
         sunrealtype tret;
         s->fail_comp = -1;
@@ -537,6 +567,7 @@ int edl_sim_initialize(edl_sim *s, double t0) {
                      s->m->inputs[i].name);
             return -1;
         }
+    if (check_rows_upto(s, t0)) return -1;
     if (s->o.init == EDL_INIT_GIVEN || s->n == 0) return 0;
     if (newton(s) == 0) return 0;
     /* Fallback: settle with the inputs frozen at t0, then Newton again. */

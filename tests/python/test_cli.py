@@ -100,6 +100,7 @@ def test_bad_cycle_files(tmp_path, cycle, needle):
     (("V: 0.01", "V: -0.01"), "parameter 'a.V' = -0.01"),
     (("V: 0.01", "V: ten"), "expected a number"),
     (("u_area: o.u", "u_area: o.nothing"), "no port, output or input 'nothing'"),
+    (("u_area: o.u", "u_area: {to: o.u, range: [1, 0]}"), "range must be [min, max]"),
 ])
 def test_bad_model_files(tmp_path, edit, needle):
     model = write(tmp_path / "bd.yaml", BLOWDOWN.replace(*edit))
@@ -108,6 +109,24 @@ def test_bad_model_files(tmp_path, edit, needle):
     assert p.returncode != 0
     assert needle in p.stderr, p.stderr
     assert "bd.yaml:" in p.stderr  # file:line
+
+
+@pytest.mark.parametrize("fixed_step", [None, 1e-3])
+def test_cycle_leaving_an_input_range_stops_at_that_row(tmp_path, fixed_step):
+    """A cycle value outside the model's declared range (here a speed beyond
+    the maps of truck13l) stops the run at the row that brings it, naming the
+    cycle's line and the model's range; the results before are kept."""
+    cyc = write(tmp_path / "c.csv", "time,n_e,M_demand\n0,1200,500\n2,1200,500\n3,2600,500\n4,1200,500\n")
+    out = tmp_path / "o.csv"
+    extra = ["--fixed-step", fixed_step] if fixed_step else []
+    p = run_tool("edl-run", ROOT / "data/engines/truck13l/truck13l_eecu.yaml", "--cycle", cyc,
+                 "--out", out, "--dt-out", 0.5, "--init-given", *extra)
+    assert p.returncode != 0
+    assert "c.csv:4: input 'n_e' = 2600 is outside the model's range [500, 2500]" in p.stderr, p.stderr
+    assert "truck13l_eecu.yaml:" in p.stderr
+    head, rows = read_rows(out)
+    assert [r[0] for r in rows] == [0, 0.5, 1.0, 1.5, 2.0]  # up to the row before the bad one
+    assert all(r[head.index("n_e")] == pytest.approx(1200) for r in rows)
 
 
 def test_failed_run_keeps_partial_results(tmp_path):

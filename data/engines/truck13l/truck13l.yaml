@@ -142,7 +142,7 @@ connections:
   - [egr_cooler.Q, q_egrc_total.u]
 
 inputs:
-  n_e: dyno.n_set                       # drive-shaft speed [rpm]
+  n_e: {to: dyno.n_set, range: [500, 2500]}   # drive-shaft speed [rpm]; range: the speeds the maps cover
   u_delta: [cyl.u_delta, nox.u_delta]  # injected fuel [mg/cycle/cylinder]
   phi_inj: {to: nox.phi_inj, default: 5.0}          # injection timing [deg before TDC]
   theta_needle: {to: nox.theta_needle, default: 20.0} # needle opening duration [deg]

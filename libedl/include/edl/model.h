@@ -53,6 +53,9 @@ int edl_model_ninputs(const edl_model *m);
 const char *edl_model_input_name(const edl_model *m, int i);
 /* 1 and *value when the input has a default, 0 when it must be given. */
 int edl_model_input_default(const edl_model *m, int i, double *value);
+/* 1 and [*lo, *hi] when the model file gives the input a valid range (e.g. the
+ * speeds its maps cover; a cycle value outside it stops a run), 0 otherwise. */
+int edl_model_input_range(const edl_model *m, int i, double *lo, double *hi);
 /* Named outputs (aliases) in declaration order. */
 int edl_model_noutputs(const edl_model *m);
 const char *edl_model_output_name(const edl_model *m, int i);

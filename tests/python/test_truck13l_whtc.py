@@ -1,0 +1,97 @@
+"""truck13l with its EECU over the whole WHTC, from its steady state at the
+first row (idle): mass and energy balances close to 1e-6 relative over the
+cycle, torque follows the demand within 5 % RMS of rated torque outside
+motoring, and the run starts at a steady state (issue 4)."""
+import csv
+
+import numpy as np
+import pytest
+
+import edl
+from conftest import ROOT
+from test_truck13l import totals
+
+EECU = ROOT / "data/engines/truck13l/truck13l_eecu.yaml"
+WHTC = ROOT / "data/cycles/whtc_truck13l.csv"
+FULL_LOAD = ROOT / "data/engines/we2011/full_load.csv"  # the curve whtc_truck13l.csv was made from
+
+
+def load(path):
+    with open(path) as f:
+        rows = list(csv.DictReader(l for l in f if not l.startswith("#")))
+    return {k: np.array([float(r[k]) for r in rows]) for k in rows[0]}
+
+
+@pytest.fixture(scope="module")
+def whtc():
+    """(model, state names, states at t0, states at the end, outputs at 1 Hz, cycle)."""
+    model = edl.Model(EECU)
+    cyc = load(WHTC)
+    first = {k: float(v[0]) for k, v in cyc.items() if k != "time"}
+    start = edl.Simulation(model)
+    start.initialize(first, t0=float(cyc["time"][0]))  # the same solve run() makes
+    x0 = np.array(start.states)
+    sim = edl.Simulation(model)
+    out = sim.run(str(WHTC), dt_out=1.0)
+    return model, sim.state_names, x0, np.array(sim.states), out, cyc
+
+
+def test_whole_whtc_is_run(whtc):
+    _, _, _, _, out, cyc = whtc
+    assert out["time"].iloc[0] == cyc["time"][0] and out["time"].iloc[-1] == pytest.approx(cyc["time"][-1])
+    assert np.all(np.isfinite(out.to_numpy()))
+
+
+def test_mass_balance_closes_over_the_whtc(whtc):
+    model, names, x0, x1, out, _ = whtc
+    m0, _ = totals(model, names, x0)
+    m1, _ = totals(model, names, x1)
+    idx = {n: i for i, n in enumerate(names)}
+    acc = lambda n: x1[idx[n]] - x0[idx[n]]
+    last = out.iloc[-1]
+    m_in = acc("amb.m_out") + acc("amb_out.m_out") + last["m_fuel"]
+    throughput = abs(acc("amb.m_out")) + abs(acc("amb_out.m_out")) + last["m_fuel"]
+    assert throughput > 100.0  # kg of air over the cycle: the balance is not trivially closed
+    assert abs((m1 - m0) - m_in) <= 1e-6 * throughput
+
+
+def test_energy_balance_closes_over_the_whtc(whtc):
+    model, names, x0, x1, out, _ = whtc
+    _, E0 = totals(model, names, x0)
+    _, E1 = totals(model, names, x1)
+    idx = {n: i for i, n in enumerate(names)}
+    acc = lambda n: x1[idx[n]] - x0[idx[n]]
+    last = out.iloc[-1]
+    terms = [acc("amb.H_out"), acc("amb_out.H_out"), last["E_fuel"], acc("dyno.E"), acc("bay.Q_int"),
+             -last["E_cool"], -last["E_ic"], -last["E_egrc"]]
+    assert abs((E1 - E0) - sum(terms)) <= 1e-6 * sum(abs(t) for t in terms)
+
+
+def test_torque_follows_the_demand_outside_motoring(whtc):
+    """RMS of M_e - M_demand over the 1 Hz rows that are not motoring, against
+    the rated (largest full-load) torque."""
+    _, _, _, _, out, cyc = whtc
+    rated = load(FULL_LOAD)["torque_Nm"].max()
+    motoring = np.interp(out["time"], cyc["time"], cyc["motoring"]) > 0.5
+    err = (out["M_e"] - out["M_demand"])[~motoring]
+    assert 0.7 * len(out) < len(err) < len(out)  # the WHTC motors about a fifth of its rows
+    rms = np.sqrt(np.mean(err ** 2)) / rated
+    assert rms < 0.05, rms
+    # and the demand is really followed, not met on average by luck: the bulk of the rows
+    assert np.median(np.abs(err)) < 0.01 * rated
+
+
+def test_run_starts_at_the_steady_state_of_the_first_row(whtc):
+    """State derivatives at t0 below 1e-6 of the nominal scales: over 1 s with
+    the first row's inputs held the states move less than that."""
+    model, names, _, _, _, cyc = whtc
+    comps = {c: model.component_descriptor(c) for c in model.components}
+    acc = {(c, st["symbol"]) for c, d in comps.items() for st in d["states"] if st["accumulator"]}
+    dynamic = np.array([tuple(n.split(".", 1)) not in acc for n in names])
+    first = {k: float(v[0]) for k, v in cyc.items() if k != "time"}
+    sim = edl.Simulation(model)
+    sim.initialize(first, t0=float(cyc["time"][0]))
+    x0, nom = np.array(sim.states), np.array(sim.nominal)
+    sim.step(1.0, first)
+    moved = np.max((np.abs(np.array(sim.states) - x0) / nom)[dynamic])
+    assert moved < 1e-6, moved
