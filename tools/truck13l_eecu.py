@@ -37,6 +37,7 @@ ECU = """  ecu:  # engine control unit (edl.eecu.diesel) tuned for truck13l
     K_i_vgt: 5.0e-5
     u_egr_pl: 60
     dp_egr_off: 5.0e4
+    M_cut: -1.0                   # idle (zero demand) is fuelled; only motoring rows cut the fuel
 """
 
 CONNECT = """  - [ecu.u_delta, cyl.u_delta, nox.u_delta]
@@ -57,7 +58,7 @@ SCALE = """  egr_pct: {plugin: edl.signal.gain, k: 0.01}
   thr_pct: {plugin: edl.signal.gain, k: 0.01}
 """
 
-INPUTS = """  n_e: [dyno.n_set, ecu.n_e]           # drive-shaft speed [rpm]
+INPUTS = """  n_e: {to: [dyno.n_set, ecu.n_e], range: [500, 2500]}   # drive-shaft speed [rpm]; range: the speeds the maps cover
   M_demand: ecu.M_demand                # brake torque demand [N m]
   motoring: {to: ecu.motoring, default: 0}
 """

@@ -131,6 +131,7 @@ components:
     K_i_vgt: 5.0e-5
     u_egr_pl: 60
     dp_egr_off: 5.0e4
+    M_cut: -1.0                   # idle (zero demand) is fuelled; only motoring rows cut the fuel
   egr_pct: {plugin: edl.signal.gain, k: 0.01}
   thr_pct: {plugin: edl.signal.gain, k: 0.01}
 
@@ -176,7 +177,7 @@ connections:
   - [x_egr.x_egr, ecu.x_egr]
 
 inputs:
-  n_e: [dyno.n_set, ecu.n_e]           # drive-shaft speed [rpm]
+  n_e: {to: [dyno.n_set, ecu.n_e], range: [500, 2500]}   # drive-shaft speed [rpm]; range: the speeds the maps cover
   M_demand: ecu.M_demand                # brake torque demand [N m]
   motoring: {to: ecu.motoring, default: 0}
   T_cool_in: {to: block.T_cool_in, default: 358.15}  # engine coolant inlet [K]
