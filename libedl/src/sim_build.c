@@ -486,6 +486,7 @@ edl_sim *edl_sim_create(const edl_model *m, const edl_sim_options *o, edl_log *l
     int bad = make_instances(s) || wire(s, &reads, &nodeflows) || build_order(s, &reads) ||
               build_pattern(s, &reads, &nodeflows, &sout, &dep);
     if (!bad) build_colors(s);
+    s->fd_rel = EDL_FD_REL;
     if (!bad) bad = build_fd_plan(s, sout, dep);
     free(sout); free(dep);
     free(reads.from); free(reads.to); free(nodeflows.from); free(nodeflows.to);

@@ -176,12 +176,39 @@ static int rhs_colour(edl_sim *s, double t, const double *x, double *xdot, int c
     return worst;
 }
 
-/* Increment for column j: sqrt(unit roundoff) * max(|x_j|, nominal_j), the
- * usual difference-quotient rule with the state's nominal scale as floor. */
+/* Increment for column j: s->fd_rel * max(|x_j|, nominal_j), EDL_FD_REL
+ * (1e-10) in the time integration.
+ *
+ * Not CVODE's sqrt(unit roundoff) = 1.5e-8: that choice balances truncation
+ * against roundoff for a smooth right-hand side, but ours is only piecewise
+ * smooth, and its kinks sit where the states sit for long stretches: every
+ * flow component switches its upwind density, enthalpy and composition at
+ * zero flow, and a closed leg (truck13l's EGR path with the valve shut)
+ * rests at flows of 1e-7..1e-6 kg/s, i.e. pressure differences of 1e-4..1e-3
+ * Pa across a laminar restriction -- less than the 2.4e-3 Pa a 1.5e-8
+ * relative increment of a volume's mass or energy moves its pressure.  The
+ * forward difference then straddles the switch and mixes the two sides' slopes
+ * (measured at WHTC t = 271.2 s against a central difference: entries of
+ * the EGR volumes' U rows off by 50 % and 100x, a spurious eigenvalue of
+ * +2.7e3 /s), and CVODE's modified Newton converges slowly or not at all
+ * on the leg's stiff modes.  A 1e-10
+ * increment keeps the roundoff of the quotient at about eps/1e-10 = 2e-6
+ * (the NASA-7 and isentropic Newton inversions converge to full precision;
+ * the WE2011 cylinder's fixed point to 1e-10 K, 3e-13 relative) and shrinks
+ * the stretch of state space in which a column straddles a kink 150-fold.
+ * truck13l EECU, WHTC 0-300 s, rtol 1e-6: steps 20.4 k -> 18.1 k, RHS 103 k
+ * -> 77 k, error vs rtol = atol = 1e-8 1.22 % -> 0.37 % (p99 0.38 -> 0.06 %);
+ * we2011: unchanged (17.2 k steps, 0.03 %).
+ * The initialisation (KINSOL and its settling fallback, edl_sim_initialize)
+ * keeps sqrt(unit roundoff): at a point with a closed leg its Jacobian is
+ * singular (the stagnant gas's temperature and composition are free), and
+ * with 1e-10 KINSOL missed truck13l's WHSC point 1191.76 rpm / EGR shut and
+ * the settling fallback stopped elsewhere on the leg's neutral manifold at
+ * 976.58 rpm (residual 1.5e-7/s, within EDL_STEADY_TOL, but the state then
+ * drifted 4.8e-6 of its nominal in 1 s: tests/python/test_truck13l.py). */
 static double increment(const edl_sim *s, const double *x, int j) {
-    const double srur = 1.4901161193847656e-08;
     double a = fabs(x[j]) > s->nominal[j] ? fabs(x[j]) : s->nominal[j];
-    return srur * a;
+    return s->fd_rel * a;
 }
 
 int edl__jac_fd(edl_sim *s, double t, const double *x, const double *f0, double *vals) {

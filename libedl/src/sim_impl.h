@@ -74,6 +74,7 @@ struct edl_sim {
     int fail_negative;        /* the failing state went below zero (else non-finite) */
     edl_sim_stats st;
     long fd_rhs;
+    double fd_rel;   /* FD Jacobian increment relative to max(|x_j|, nominal_j) (sim_eval.c) */
     unsigned char *acc;       /* 1 for EDL_STATE_ACCUMULATOR states */
     double *x_held;           /* accumulators' values during the steady-state solve */
 };
@@ -83,6 +84,9 @@ struct edl_sim {
 int edl__rhs(edl_sim *s, double t, const double *x, double *xdot);
 /* Coloured FD Jacobian into the CSC value array vals (pattern order);
  * f0 = f(t, x) given. */
+/* Default FD increment of the time integration (why: sim_eval.c, increment()). */
+#define EDL_FD_REL 1e-10
+#define EDL_FD_REL_SQRT_EPS 1.4901161193847656e-08
 int edl__jac_fd(edl_sim *s, double t, const double *x, const double *f0, double *vals);
 void edl__inputs_at(edl_sim *s, double t);
 void edl__fail_message(edl_sim *s, const char *what);

@@ -557,6 +557,8 @@ static int newton(edl_sim *s) {
     return ok ? 0 : -1;
 }
 
+static int initialize_steady(edl_sim *s, double t0);
+
 int edl_sim_initialize(edl_sim *s, double t0) {
     s->t = t0;
     s->started = 0; /* the next integration restarts the solver at (t0, x) */
@@ -569,6 +571,16 @@ int edl_sim_initialize(edl_sim *s, double t0) {
         }
     if (check_rows_upto(s, t0)) return -1;
     if (s->o.init == EDL_INIT_GIVEN || s->n == 0) return 0;
+    /* the initialisation (KINSOL and the settling fallback) differences
+     * with sqrt(unit roundoff), as before EDL_FD_REL (see increment() in
+     * sim_eval.c for why and what changed with the smaller increment) */
+    s->fd_rel = EDL_FD_REL_SQRT_EPS;
+    int rc = initialize_steady(s, t0);
+    s->fd_rel = EDL_FD_REL;
+    return rc;
+}
+
+static int initialize_steady(edl_sim *s, double t0) {
     if (newton(s) == 0) return 0;
     /* Fallback: settle with the inputs frozen at t0, then Newton again. */
     const edl_csv *cyc = s->cycle;
