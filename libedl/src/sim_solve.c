@@ -469,7 +469,11 @@ static int kin_f(N_Vector x, N_Vector f, void *user) {
     edl_sim *s = user;
     const double *xv = N_VGetArrayPointer(x);
     double *fv = N_VGetArrayPointer(f);
+    s->fail_comp = -1;
     int rc = edl__rhs(s, s->t, xv, fv);
+    if (rc && s->fail_comp >= 0)
+        edl_logf(s->log, EDL_LOG_DEBUG, "steady state: component '%s' refused a Newton iterate (%s)",
+                 s->m->comps[s->fail_comp].name, s->fail_state >= 0 ? s->inst[s->fail_comp].d->states[s->fail_state].symbol : "DISCARD");
     for (int i = 0; i < s->n; i++)
         if (s->acc[i]) fv[i] = (xv[i] - s->x_held[i]) / s->nominal[i];
     return rc;
@@ -595,13 +599,27 @@ static int initialize_steady(edl_sim *s, double t0) {
     edl_log *keep = s->log;
     edl_log quiet = {0};
     s->log = &quiet;
-    /* settle with tight tolerances (the residual of a settled state is
-     * bounded by the integration error) over growing spans, polishing with
-     * Newton after each */
     edl_sim_options keep_o = s->o;
-    s->o.rtol = s->o.atol = 1e-8;
     s->o.fixed_step = 0;
     long steps_used = 0;
+    /* First into Newton's basin cheaply: settle at the run's own tolerances
+     * over growing spans, Newton after each (the start states of a model can
+     * be far from a point's solution, and a slow thermal mode makes the
+     * tight settling below expensive). */
+    for (double span = 5.0; span <= 1280.0 && rc; span *= 4) {
+        s->started = 0;
+        if (edl_sim_advance(s, s->t + span)) break;
+        steps_used += s->st.steps;
+        if (newton(s) == 0) rc = 0;
+    }
+    if (rc) { /* the tight settling starts over from the given state */
+        memcpy(s->x, x_save, (size_t)s->n * sizeof(double));
+        s->t = t0;
+    }
+    /* then settle with tight tolerances (the residual of a settled state is
+     * bounded by the integration error) over growing spans, polishing with
+     * Newton after each */
+    s->o.rtol = s->o.atol = 1e-8;
     /* from the given state, then (if that differs) from the model's own
      * initial state: a neighbouring point's solution can sit in a basin
      * the settling run leaves only slowly */
