@@ -5,7 +5,10 @@
  *   dp = zeta (rho/2) |v|^n sign(v)   ->   W_full = sign(dp) rho A (2 |dp| / (zeta rho))^(1/n),
  * linear through 0 below |dp| < dp_lin (finite Jacobian at dp = 0).
  * Partial opening scales the area:  W = phi(u) W_full(dp), u clamped to [0, 1],
- *   linear: phi = u;  quadratic: phi = u^2;  table: phi = map(u) clamped to [0, 1]. */
+ *   linear: phi = u;  quadratic: phi = u^2;  table: phi = map(u) clamped to [0, 1].
+ * Leakage (as Modelica.Fluid's opening_min): phi_eff = phi_leak + (1 - phi_leak) phi, so a
+ * closed valve still passes a small flow: a volume behind it keeps a through-flow, and
+ * with it a defined composition and temperature, instead of being a dead end. */
 #include <string.h>
 #include "edl/orifice_law.h"
 
@@ -14,7 +17,7 @@ typedef enum { CHAR_LINEAR = 0, CHAR_QUADRATIC, CHAR_TABLE } characteristic;
 typedef struct {
     const edl_host_t *host;
     void *ctx;
-    double zeta, n, A, dp_lin;
+    double zeta, n, A, dp_lin, phi_leak;
     characteristic ch;
     const edl_table *map;
 } valve_measured_t;
@@ -34,6 +37,8 @@ static const edl_param_desc params[] = {
      "relative open area phi(u): linear (u) | quadratic (u^2) | table (1-D map u -> phi)"},
     {"map", "-", EDL_PARAM_STRING, 0, 0, 0, "", EDL_PARAM_FILE,
      "1-D map file u [-] -> phi [-], used with characteristic 'table'"},
+    {"phi_leak", "-", EDL_PARAM_REAL, 0.0, 0.0, 0.1, NULL, 0,
+     "relative open area left when closed (leakage): phi_eff = phi_leak + (1 - phi_leak) phi"},
 };
 
 static const edl_signal_desc inputs[] = {
@@ -55,6 +60,7 @@ static edl_status setup(void *self, const edl_host_t *host, void *ctx, const dou
     v->n = rp[1];
     v->A = rp[3] > 0.0 ? rp[3] : pi * rp[2] * rp[2] / 4.0;
     v->dp_lin = rp[4];
+    v->phi_leak = rp[7];
     const char *c = sp[5];
     if (c && strcmp(c, "linear") == 0) v->ch = CHAR_LINEAR;
     else if (c && strcmp(c, "quadratic") == 0) v->ch = CHAR_QUADRATIC;
@@ -94,6 +100,7 @@ static edl_status eval_outputs(void *self, const edl_eval *ev) {
     u = u < 0.0 ? 0.0 : (u > 1.0 ? 1.0 : u);
     double phi = v->ch == CHAR_LINEAR ? u : v->ch == CHAR_QUADRATIC ? u * u : v->host->table_eval1(v->map, u);
     phi = phi < 0.0 ? 0.0 : (phi > 1.0 ? 1.0 : phi);
+    phi = v->phi_leak + (1.0 - v->phi_leak) * phi;
     const edl_gas_state *a = ev->ports[0].state, *b = ev->ports[1].state;
     double dp = a->p - b->p, adp = fabs(dp);
     double rho = dp >= 0.0 ? a->rho : b->rho;

@@ -1,5 +1,5 @@
 /* Unit test of plugins/valve: edl.valve.measured (loss law at full opening,
- * linear / quadratic / table characteristics), edl.valve.iec60534 (choked
+ * linear / quadratic / table characteristics, leakage), edl.valve.iec60534 (choked
  * and subsonic flow against the IEC 60534-2-1 formula, equal-percentage
  * trim) and edl.throttle.butterfly (open area, orifice flow, and the flap
  * settling where motor, flow torque and spring balance).  Every restriction
@@ -94,6 +94,23 @@ static void test_measured(const edl_component_desc *d, const edl_medium *m, cons
         CHECK_REL(out(h, "W"), 0.5 * W10, 1e-12, 0.0);
         CHECK_REL(W10, -PI * 0.04 * 0.04 / 4.0 * sqrt(2.0 * 1.2 * 10.0 / 2.0), 1e-12, 0.0); /* A sqrt(2 rho dp/zeta) */
         edl_harness_free(h);
+    }
+    { /* leakage: closed, phi_eff = phi_leak; at u = 0.4 (linear) phi_leak + (1 - phi_leak) 0.4 */
+        rig r;
+        const char *ln[] = {"zeta", "d", "phi_leak"};
+        const double lv[] = {2.0, 0.04, 0.003};
+        CHECK(rig_make(&r, d, m, NULL, NULL, ln, lv, 3) == 0, "rig leak");
+        edl_gas_state_set(m, r.a, 1e5 + 1200.0, 300.0, X);
+        edl_gas_state_set(m, r.b, 1e5, 300.0, X);
+        r.a->rho = 1.2;
+        set_u(r.h, 0.0);
+        edl_harness_eval(r.h, 0.0);
+        CHECK_REL(out(r.h, "W"), 0.003 * W_full, 1e-12, 0.0);
+        check_conservation(&r, r.a);
+        set_u(r.h, 0.4);
+        edl_harness_eval(r.h, 0.0);
+        CHECK_REL(out(r.h, "phi"), 0.003 + 0.997 * 0.4, 1e-12, 0.0);
+        edl_harness_free(r.h);
     }
     edl_log quiet = {NULL, NULL, 0};
     edl_harness *h = edl_harness_create(d, m, &quiet);
