@@ -122,7 +122,6 @@ def test_egr_opening_moves_p_im_the_wrong_way_first(tmp_path):
 
 
 # points where the steady agreement is open work (docs/engines/truck13l.md)
-OPEN_AGREEMENT = {(1500, 110, 80, 30), (1800, 150, 20, 50), (1500, 150, 50, 40)}
 POINTS = [(1500, 110, 80, 75), (1500, 110, 80, 30), (1200, 80, 40, 60), (1000, 60, 10, 70),
           (1800, 150, 20, 50), (1500, 150, 50, 40)]
 
@@ -140,8 +139,6 @@ def steady_pair(tmp_path_factory):
 @pytest.mark.parametrize("i", range(len(POINTS)))
 def test_steady_agreement_with_we2011(steady_pair, i):
     we, tr = steady_pair
-    if POINTS[i] in OPEN_AGREEMENT:
-        pytest.xfail("truck13l's turbocharger runs 11-17 % lower at these points (docs/engines/truck13l.md)")
     for k in ("p_im", "W_c", "n_t"):
         assert tr[k][i] == pytest.approx(we[k][i], rel=0.10), k
 

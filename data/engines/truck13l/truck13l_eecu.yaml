@@ -44,7 +44,7 @@ components:
     map_e: maps/willans_e.csv
     map_p_me0f: maps/p_me0f.csv
     T_exh_model: energy_balance
-    x_heat: 0.30
+    x_heat: 0.18                       # fitted to WE2011's T_e by tools/truck13l_fit_we2011.py
   dyno: {plugin: edl.mech.speed, n: 1500}          # drive shaft held by the dynamometer
   block: {plugin: edl.coolant.path, C_block: 250000, UA: 4000, T_block_init: 360}
   nox:
@@ -62,8 +62,8 @@ components:
 
   # ---- exhaust path ------------------------------------------------------------
   em: {plugin: edl.volume.wall, V: 0.02, p_init: 160000, T_init: 800, composition: exhaust, lambda: 1.8,
-       C_w: 9000, hA_gw: 120, T_w_init: 650}
-  em_wall_amb: {plugin: edl.heat.conductance, G: 12}
+       C_w: 9000, hA_gw: 121, T_w_init: 650}   # hA_gw and G: WE2011's exhaust pipe loss (docs/engines/truck13l.md)
+  em_wall_amb: {plugin: edl.heat.conductance, G: 121}
   vgt:
     plugin: edl.turbine.vgt_map
     u_1: 20
@@ -93,15 +93,18 @@ components:
        C_w: 12000, hA_gw: 90, T_w_init: 550}
   pt_wall_amb: {plugin: edl.heat.conductance, G: 25}
   T_pt_sensor: {plugin: edl.sensor.temperature, tau: 0.5, T_init: 650}
-  muffler: {plugin: edl.pipe, d: 0.1, L: 2.0, f: 0.05, dp_lin: 20}
+  muffler: {plugin: edl.pipe, d: 0.1, L: 2.0, f: 0.02, dp_lin: 20}
   amb_out: {plugin: edl.ambient, p: 101325, T: 298.15}
   bay: {plugin: edl.heat.fixed_temperature, T: 298.15}   # engine bay / test cell air
 
   # ---- EGR path ------------------------------------------------------------------
-  egr_valve: {plugin: edl.valve.measured, zeta: 200, n: 1, d: 0.022, characteristic: table, map: maps/egr_phi.csv, dp_lin: 50}
-  v_egr1: {plugin: edl.volume, V: 0.002, p_init: 160000, T_init: 700, composition: exhaust, lambda: 1.8}
+  egr_valve: {plugin: edl.valve.measured, zeta: 250, n: 1, d: 0.022, characteristic: table, map: maps/egr_phi.csv, dp_lin: 50,
+              phi_leak: 0.003}   # seat leakage when closed (docs/engines/truck13l.md)
+  v_egr1: {plugin: edl.volume, V: 0.002, p_init: 160000, T_init: 700, composition: exhaust, lambda: 1.8,
+           hA: 2}   # hA: EGR pipe wall to the bay, so gas trapped behind a closed valve has a temperature
   egr_cooler: {plugin: edl.hx.eps_map.coolant, eps: 0.95, cp_cool: 3600, f_hot: 2, A_hot: 0.004, dp_lin_hot: 50}
-  v_egr2: {plugin: edl.volume, V: 0.002, p_init: 155000, T_init: 400, composition: exhaust, lambda: 1.8}
+  v_egr2: {plugin: edl.volume, V: 0.002, p_init: 155000, T_init: 400, composition: exhaust, lambda: 1.8,
+           hA: 2}
   venturi: {plugin: edl.sensor.venturi, d1: 0.06, d2: 0.045, Cd: 0.985, tau: 0.05, dp_lin: 20}
   x_egr: {plugin: we2011.egr_fraction}
 
@@ -149,7 +152,7 @@ connections:
   - [vgt.out, pt.port, T_pt_sensor.port, muffler.a]
   - [pt.wall, pt_wall_amb.a]
   - [muffler.b, amb_out.port]
-  - [bay.port, im_wall_amb.b, em_wall_amb.b, pt_wall_amb.b]
+  - [bay.port, im_wall_amb.b, em_wall_amb.b, pt_wall_amb.b, v_egr1.heat, v_egr2.heat]
   - [comp.flange, turbo.flange, vgt.flange]
   - [egr_valve.b, v_egr1.port, egr_cooler.hot_in]
   - [egr_cooler.hot_out, v_egr2.port, venturi.a]
@@ -231,3 +234,4 @@ outputs:
   u_vgt: ecu.u_vgt
   u_egr: ecu.u_egr
   p_im_set: ecu.p_im_set
+  fuel_limit: ecu.fuel_limit

@@ -1,7 +1,8 @@
-"""truck13l with its EECU over the whole WHTC, from its steady state at the
-first row (idle): mass and energy balances close to 1e-6 relative over the
-cycle, torque follows the demand within 5 % RMS of rated torque outside
-motoring, and the run starts at a steady state (issue 4)."""
+"""truck13l with its EECU over the whole WHTC and WHSC (issue 4).  WHTC, from
+its steady state at the first row (idle): mass and energy balances close to
+1e-6 relative over the cycle, torque follows the demand within 5 % RMS of
+rated torque outside motoring, the run starts at a steady state.  WHSC: the
+whole cycle runs and the torque settles on the demand at every mode."""
 import csv
 
 import numpy as np
@@ -13,6 +14,7 @@ from test_truck13l import totals
 
 EECU = ROOT / "data/engines/truck13l/truck13l_eecu.yaml"
 WHTC = ROOT / "data/cycles/whtc_truck13l.csv"
+WHSC = ROOT / "data/cycles/whsc_truck13l.csv"
 FULL_LOAD = ROOT / "data/engines/we2011/full_load.csv"  # the curve whtc_truck13l.csv was made from
 
 
@@ -95,3 +97,31 @@ def test_run_starts_at_the_steady_state_of_the_first_row(whtc):
     sim.step(1.0, first)
     moved = np.max((np.abs(np.array(sim.states) - x0) / nom)[dynamic])
     assert moved < 1e-6, moved
+
+
+def test_whole_whsc_runs_and_torque_settles_at_every_mode():
+    """At the last second of each mode (a plateau of speed and torque demand
+    of 20 s or more, not motoring) the torque is within 1 % of rated torque of
+    the demand, or, where the ECU's smoke limiter or fuel cap holds the fuel,
+    below the demand; most modes are met."""
+    cyc = load(WHSC)
+    out = edl.Simulation(edl.Model(EECU)).run(str(WHSC), dt_out=1.0)
+    assert out["time"].iloc[-1] == pytest.approx(cyc["time"][-1])
+    rated = load(FULL_LOAD)["torque_Nm"].max()
+    t, n, M = cyc["time"], cyc["n_e"], cyc["M_demand"]
+    ends, start = [], 0
+    for i in range(1, len(t) + 1):
+        if i == len(t) or n[i] != n[start] or M[i] != M[start]:
+            if t[i - 1] - t[start] >= 20.0 and cyc["motoring"][i - 1] < 0.5:
+                ends.append(t[i - 1])
+            start = i
+    assert len(ends) >= 10  # the WHSC's 13 modes, less motoring
+    met = 0
+    for te in ends:
+        row = out.iloc[int(np.argmin(np.abs(out["time"] - te)))]
+        if row["fuel_limit"] in (1, 2):  # smoke limiter or u_delta_max
+            assert row["M_e"] < row["M_demand"], (te, row["M_e"], row["M_demand"])
+        else:
+            assert abs(row["M_e"] - row["M_demand"]) < 0.01 * rated, (te, row["M_e"], row["M_demand"])
+            met += 1
+    assert met >= 0.75 * len(ends), (met, len(ends))
