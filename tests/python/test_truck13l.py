@@ -65,29 +65,34 @@ def transient():
     return model, names, x0, np.array(sim.states), dict(zip(sim.outputs, sim.output_array()))
 
 
-def test_mass_balance_closes_over_a_transient(transient):
-    model, names, x0, x1, last = transient
-    m0, _ = totals(model, names, x0)
-    m1, _ = totals(model, names, x1)
+def balances(model, names, x0, x1, last):
+    """Mass and energy balance residuals between states x0 and x1, each with
+    its scale: (mass residual, throughput [kg], energy residual, sum of
+    |terms| [J]).  Stored energy (gas, walls, block, rotor) changes by what
+    crosses the boundaries: enthalpy at the ambients, the fuel's enthalpy,
+    shaft work from the dynamometer, heat from the bay, heat to coolant and
+    coolers; the outputs `last` hold the bookkeeping integrals at x1."""
+    m0, E0 = totals(model, names, x0)
+    m1, E1 = totals(model, names, x1)
     idx = {n: i for i, n in enumerate(names)}
     acc = lambda n: x1[idx[n]] - x0[idx[n]]
     m_in = acc("amb.m_out") + acc("amb_out.m_out") + last["m_fuel"]
     throughput = abs(acc("amb.m_out")) + abs(acc("amb_out.m_out")) + last["m_fuel"]
-    assert abs((m1 - m0) - m_in) <= 1e-6 * throughput
+    terms = [acc("amb.H_out"), acc("amb_out.H_out"), last["E_fuel"], acc("dyno.E"), acc("bay.Q_int"),
+             -last["E_cool"], -last["E_ic"], -last["E_egrc"]]
+    return (m1 - m0) - m_in, throughput, (E1 - E0) - sum(terms), sum(abs(t) for t in terms)
+
+
+def test_mass_balance_closes_over_a_transient(transient):
+    model, names, x0, x1, last = transient
+    dm, throughput, _, _ = balances(model, names, x0, x1, last)
+    assert abs(dm) <= 1e-6 * throughput
 
 
 def test_energy_balance_closes_over_a_transient(transient):
-    """Stored energy (gas, walls, block, rotor) changes by what crosses the
-    boundaries: enthalpy at the ambients, the fuel's enthalpy, shaft work
-    from the dynamometer, heat from the bay, heat to coolant and coolers."""
     model, names, x0, x1, last = transient
-    _, E0 = totals(model, names, x0)
-    _, E1 = totals(model, names, x1)
-    idx = {n: i for i, n in enumerate(names)}
-    acc = lambda n: x1[idx[n]] - x0[idx[n]]
-    terms = [acc("amb.H_out"), acc("amb_out.H_out"), last["E_fuel"], acc("dyno.E"), acc("bay.Q_int"),
-             -last["E_cool"], -last["E_ic"], -last["E_egrc"]]
-    assert abs((E1 - E0) - sum(terms)) <= 1e-6 * sum(abs(t) for t in terms)
+    _, _, dE, scale = balances(model, names, x0, x1, last)
+    assert abs(dE) <= 1e-6 * scale
 
 
 def step_run(tmp_path, name, before, after, t_step=2.0, t_end=40.0):

@@ -10,7 +10,7 @@ import pytest
 
 import edl
 from conftest import ROOT
-from test_truck13l import totals
+from test_truck13l import balances
 
 EECU = ROOT / "data/engines/truck13l/truck13l_eecu.yaml"
 WHTC = ROOT / "data/cycles/whtc_truck13l.csv"
@@ -46,27 +46,15 @@ def test_whole_whtc_is_run(whtc):
 
 def test_mass_balance_closes_over_the_whtc(whtc):
     model, names, x0, x1, out, _ = whtc
-    m0, _ = totals(model, names, x0)
-    m1, _ = totals(model, names, x1)
-    idx = {n: i for i, n in enumerate(names)}
-    acc = lambda n: x1[idx[n]] - x0[idx[n]]
-    last = out.iloc[-1]
-    m_in = acc("amb.m_out") + acc("amb_out.m_out") + last["m_fuel"]
-    throughput = abs(acc("amb.m_out")) + abs(acc("amb_out.m_out")) + last["m_fuel"]
+    dm, throughput, _, _ = balances(model, names, x0, x1, out.iloc[-1])
     assert throughput > 100.0  # kg of air over the cycle: the balance is not trivially closed
-    assert abs((m1 - m0) - m_in) <= 1e-6 * throughput
+    assert abs(dm) <= 1e-6 * throughput
 
 
 def test_energy_balance_closes_over_the_whtc(whtc):
     model, names, x0, x1, out, _ = whtc
-    _, E0 = totals(model, names, x0)
-    _, E1 = totals(model, names, x1)
-    idx = {n: i for i, n in enumerate(names)}
-    acc = lambda n: x1[idx[n]] - x0[idx[n]]
-    last = out.iloc[-1]
-    terms = [acc("amb.H_out"), acc("amb_out.H_out"), last["E_fuel"], acc("dyno.E"), acc("bay.Q_int"),
-             -last["E_cool"], -last["E_ic"], -last["E_egrc"]]
-    assert abs((E1 - E0) - sum(terms)) <= 1e-6 * sum(abs(t) for t in terms)
+    _, _, dE, scale = balances(model, names, x0, x1, out.iloc[-1])
+    assert abs(dE) <= 1e-6 * scale
 
 
 def test_torque_follows_the_demand_outside_motoring(whtc):
