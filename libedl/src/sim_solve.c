@@ -523,25 +523,11 @@ static int ensure_kin_linear(edl_sim *s) {
     return SUNLinSol_KLUReInit(s->LS_kin, s->A_kin, s->nnz, SUNKLU_REINIT_PARTIAL);
 }
 
-static int newton(edl_sim *s) {
-    if (ensure_kin_linear(s)) return -1;
-    if (!s->acc) {
-        s->acc = calloc((size_t)s->n + 1, 1);
-        for (int i = 0; i < s->n; i++) s->acc[i] = (unsigned char)is_accumulator(s, i);
-        s->x_held = calloc((size_t)s->n + 1, sizeof(double));
-    }
-    memcpy(s->x_held, s->x, (size_t)s->n * sizeof(double));
+/* One KINSOL solve from x with the given globalisation; returns the scaled
+ * residual reached (x holds the iterate). */
+static double kin_attempt(edl_sim *s, int strategy, N_Vector x, N_Vector us, N_Vector fs,
+                          N_Vector cons) {
     void *kin = KINCreate(s->sunctx);
-    N_Vector x = N_VNew_Serial(s->n, s->sunctx), us = N_VClone(x), fs = N_VClone(x), cons = N_VClone(x);
-    memcpy(N_VGetArrayPointer(x), s->x, s->n * sizeof(double));
-    double *u = N_VGetArrayPointer(us), *f = N_VGetArrayPointer(fs), *c = N_VGetArrayPointer(cons);
-    for (int ci = 0; ci < s->nc; ci++)
-        for (int j = 0; j < s->nx[ci]; j++) {
-            int i = s->xoff[ci] + j;
-            u[i] = 1.0 / s->nominal[i];
-            f[i] = 1.0 / s->nominal[i];
-            c[i] = (s->inst[ci].d->states[j].flags & EDL_STATE_POSITIVE) ? 1.0 : 0.0;
-        }
     KINInit(kin, kin_f, x);
     KINSetUserData(kin, s);
     KINSetErrHandlerFn(kin, sun_err, s);
@@ -552,11 +538,39 @@ static int newton(edl_sim *s) {
     KINSetMaxSetupCalls(kin, 1);
     KINSetLinearSolver(kin, s->LS_kin, s->A_kin);
     KINSetJacFn(kin, kin_jac);
-    KINSol(kin, x, KIN_LINESEARCH, us, fs); /* judged by the residual below */
-    double r = scaled_residual(s, N_VGetArrayPointer(x), NULL);
-    int ok = r < EDL_STEADY_TOL;
-    if (ok) memcpy(s->x, N_VGetArrayPointer(x), s->n * sizeof(double));
+    KINSol(kin, x, strategy, us, fs); /* judged by the residual */
     KINFree(&kin);
+    return scaled_residual(s, N_VGetArrayPointer(x), NULL);
+}
+
+/* Newton with a line search, then, from the same start, with full steps: a
+ * line search stalls where the residual is not smooth on the scale of the
+ * last steps (a flow law's kink near the solution), where full Newton steps
+ * still converge (truck13l at 1500 rpm / 110 mg / EGR 30 % / VGT 60 %). */
+static int newton(edl_sim *s) {
+    if (ensure_kin_linear(s)) return -1;
+    if (!s->acc) {
+        s->acc = calloc((size_t)s->n + 1, 1);
+        for (int i = 0; i < s->n; i++) s->acc[i] = (unsigned char)is_accumulator(s, i);
+        s->x_held = calloc((size_t)s->n + 1, sizeof(double));
+    }
+    memcpy(s->x_held, s->x, (size_t)s->n * sizeof(double));
+    N_Vector x = N_VNew_Serial(s->n, s->sunctx), us = N_VClone(x), fs = N_VClone(x), cons = N_VClone(x);
+    double *u = N_VGetArrayPointer(us), *f = N_VGetArrayPointer(fs), *c = N_VGetArrayPointer(cons);
+    for (int ci = 0; ci < s->nc; ci++)
+        for (int j = 0; j < s->nx[ci]; j++) {
+            int i = s->xoff[ci] + j;
+            u[i] = 1.0 / s->nominal[i];
+            f[i] = 1.0 / s->nominal[i];
+            c[i] = (s->inst[ci].d->states[j].flags & EDL_STATE_POSITIVE) ? 1.0 : 0.0;
+        }
+    const int strategies[] = {KIN_LINESEARCH, KIN_NONE};
+    int ok = 0;
+    for (int k = 0; k < 2 && !ok; k++) {
+        memcpy(N_VGetArrayPointer(x), s->x, s->n * sizeof(double));
+        ok = kin_attempt(s, strategies[k], x, us, fs, cons) < EDL_STEADY_TOL;
+    }
+    if (ok) memcpy(s->x, N_VGetArrayPointer(x), s->n * sizeof(double));
     N_VDestroy(x); N_VDestroy(us); N_VDestroy(fs); N_VDestroy(cons);
     return ok ? 0 : -1;
 }
