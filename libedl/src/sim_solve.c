@@ -155,6 +155,16 @@ static int start_cvode(edl_sim *s) {
      * solver can creep towards a point it cannot pass (a component failing
      * from t* on) in ever smaller accepted steps instead of failing. */
     CVodeSetMinStep(s->cvode, 1e-12); /* (1e-9 refused the first steps of a stiff start) */
+    /* Newton iteration error allowed: 0.03 of the local error tolerance
+     * (CVODE's default 0.1).  A flow across a laminar restriction between two
+     * small volumes is G (p_a - p_b), a small difference of large pressures:
+     * an iteration error in the volumes' masses and energies that the 0.1
+     * test accepts is a large error in that flow, which shows in the local
+     * error estimate of the states it feeds and makes the step control
+     * chatter.  truck13l EECU, WHTC, rtol 1e-6: steps 157 k -> 119 k, wall
+     * 9.7 -> 8.3 s, error vs rtol 1e-8 0.88 -> 0.38 %; rtol 1e-5: 111 k -> 69 k
+     * steps, 7.5 -> 6.2 s, 1.95 -> 1.41 %. */
+    CVodeSetNonlinConvCoef(s->cvode, 0.03);
     if (s->o.max_step > 0) CVodeSetMaxStep(s->cvode, s->o.max_step);
     return 0;
 }
