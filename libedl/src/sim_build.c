@@ -523,6 +523,6 @@ void edl_sim_free(edl_sim *s) {
     free(s->nodes); free(s->order); free(s->groups); free(s->with_states); free(s->with_step);
     free(s->in_val); free(s->in_comp); free(s->in_col); free(s->out_src); free(s->out_val);
     free(s->colptr); free(s->rowind); free(s->sun_colptr); free(s->sun_rowind); free(s->color); free(s->color_start); free(s->color_cols);
-    free(s->k1); free(s->k2); free(s->xs); free(s->acc); free(s->x_held);
+    free(s->k1); free(s->k2); free(s->xs); free(s->acc); free(s->x_held); free(s->row_live);
     free(s);
 }

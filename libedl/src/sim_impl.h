@@ -77,6 +77,7 @@ struct edl_sim {
     double fd_rel;   /* FD Jacobian increment relative to max(|x_j|, nominal_j) (sim_eval.c) */
     unsigned char *acc;       /* 1 for EDL_STATE_ACCUMULATOR states */
     double *x_held;           /* accumulators' values during the steady-state solve */
+    unsigned char *row_live;  /* steady-state Jacobian: rows with a nonzero entry */
 };
 
 /* The right-hand side at (t, x): 0 ok, 1 recoverable (DISCARD / non-finite),

@@ -490,16 +490,25 @@ static int kin_f(N_Vector x, N_Vector f, void *user) {
 }
 
 /* The Jacobian of kin_f: the ODE's, with the accumulator rows replaced by
- * those of x - x_held. */
+ * those of x - x_held.  A state whose row is all zero here (its derivative
+ * depends on no state, e.g. a controller integrator frozen in the present
+ * mode) makes J singular though its residual is zero: it gets the row of
+ * x - x_held too, so Newton leaves it where it is. */
 static int kin_jac(N_Vector x, N_Vector fx, SUNMatrix J, void *user, N_Vector t1, N_Vector t2) {
     edl_sim *s = user;
     double *f0 = s->tmp1;
     int rc = edl__rhs(s, s->t, N_VGetArrayPointer(x), f0);
     if (!rc) rc = fill_jac(s, s->t, N_VGetArrayPointer(x), f0, J);
     double *vals = SUNSparseMatrix_Data(J);
+    unsigned char *live = s->row_live;
+    memset(live, 0, (size_t)s->n);
+    for (int k = 0; k < s->nnz; k++)
+        if (vals[k] != 0.0) live[s->rowind[k]] = 1;
     for (int j = 0; j < s->n; j++)
-        for (int k = s->colptr[j]; k < s->colptr[j + 1]; k++)
-            if (s->acc[s->rowind[k]]) vals[k] = s->rowind[k] == j ? 1.0 / s->nominal[j] : 0.0;
+        for (int k = s->colptr[j]; k < s->colptr[j + 1]; k++) {
+            int i = s->rowind[k];
+            if (s->acc[i] || !live[i]) vals[k] = i == j ? 1.0 / s->nominal[j] : 0.0;
+        }
     return rc;
 }
 
@@ -563,6 +572,7 @@ static int newton(edl_sim *s) {
         s->acc = calloc((size_t)s->n + 1, 1);
         for (int i = 0; i < s->n; i++) s->acc[i] = (unsigned char)is_accumulator(s, i);
         s->x_held = calloc((size_t)s->n + 1, sizeof(double));
+        s->row_live = calloc((size_t)s->n + 1, 1);
     }
     memcpy(s->x_held, s->x, (size_t)s->n * sizeof(double));
     N_Vector x = N_VNew_Serial(s->n, s->sunctx), us = N_VClone(x), fs = N_VClone(x), cons = N_VClone(x);

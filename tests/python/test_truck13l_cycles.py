@@ -113,3 +113,22 @@ def test_whole_whsc_runs_and_torque_settles_at_every_mode():
             assert abs(row["M_e"] - row["M_demand"]) < 0.01 * rated, (te, row["M_e"], row["M_demand"])
             met += 1
     assert met >= 0.75 * len(ends), (met, len(ends))
+
+
+def test_steady_state_with_a_frozen_controller_integrator():
+    """At 1200 rpm / 500 N m the EECU runs its EGR valve on the schedule and
+    holds the EGR integrator x_egr_I (its derivative is identically zero): the
+    steady-state Jacobian has a zero row there, which the solver must treat as
+    a held state, not fail on; the run then starts at rest."""
+    model = edl.Model(EECU)
+    comps = {c: model.component_descriptor(c) for c in model.components}
+    acc = {(c, st["symbol"]) for c, d in comps.items() for st in d["states"] if st["accumulator"]}
+    point = {"n_e": 1200.0, "M_demand": 500.0, "motoring": 0.0}
+    sim = edl.Simulation(model)
+    sim.initialize(point)
+    x0, nom = np.array(sim.states), np.array(sim.nominal)
+    dynamic = np.array([tuple(n.split(".", 1)) not in acc for n in sim.state_names])
+    sim.step(1.0, point)
+    moved = np.max((np.abs(np.array(sim.states) - x0) / nom)[dynamic])
+    assert moved < 1e-6, moved
+    assert sim.output_values()["M_e"] == pytest.approx(500.0, abs=0.01 * 2157.26)
