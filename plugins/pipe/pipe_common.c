@@ -2,6 +2,7 @@
  * pipes (laws in pipe_law.h). */
 #include <string.h>
 #include "pipe_law.h"
+#include "edl/orifice_law.h"
 
 edl_status pipe_cfg_setup(pipe_cfg *c, const edl_host_t *host, void *ctx, const double *rp,
                           const char *const *sp) {
@@ -64,19 +65,10 @@ void pipe_heat_eval(const pipe_cfg *c, const edl_gas_state *in, double W_abs,
 }
 
 void pipe_write_flows(const edl_eval *ev, double m, double Q) {
-    const edl_port_io *pa = &ev->ports[0], *pb = &ev->ports[1];
-    const edl_gas_state *up = m >= 0.0 ? pa->state : pb->state;
-    edl_gas_flow *fa = pa->flow, *fb = pb->flow;
-    fa->W = m;
-    fb->W = -m;
-    fa->H = m * up->h;
-    fb->H = -fa->H;
-    for (int i = 0; i < EDL_NSPECIES; i++) {
-        fa->WX[i] = m * up->X[i];
-        fb->WX[i] = -fa->WX[i];
-    }
-    if (m >= 0.0) fb->H -= Q;
-    else fa->H -= Q;
+    restriction_write(&ev->ports[0], &ev->ports[1], m);
+    /* the heat Q leaves with the gas at the downstream end */
+    edl_gas_flow *dn = m >= 0.0 ? ev->ports[1].flow : ev->ports[0].flow;
+    dn->H -= Q;
 }
 
 void pipe_write_outputs(const edl_eval *ev, double W, const pipe_heat *ht, double *y) {

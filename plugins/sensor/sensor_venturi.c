@@ -5,7 +5,7 @@
  * linear through 0 below |dp| < dp_lin (finite Jacobian); reading lagged:
  *   dW_meas/dt = (W - W_meas) / tau. */
 #include <math.h>
-#include "edl/plugin.h"
+#include "edl/orifice_law.h"
 
 typedef struct {
     const edl_host_t *host;
@@ -71,16 +71,7 @@ static double flow(const venturi_t *v, const edl_eval *ev) {
 static edl_status eval_outputs(void *self, const edl_eval *ev) {
     venturi_t *v = self;
     double W = flow(v, ev);
-    const edl_gas_state *up = W >= 0.0 ? ev->ports[0].state : ev->ports[1].state;
-    edl_gas_flow *fa = ev->ports[0].flow, *fb = ev->ports[1].flow;
-    fa->W = W;
-    fb->W = -W;
-    fa->H = W * up->h;
-    fb->H = -fa->H;
-    for (int i = 0; i < EDL_NSPECIES; i++) {
-        fa->WX[i] = W * up->X[i];
-        fb->WX[i] = -fa->WX[i];
-    }
+    restriction_write(&ev->ports[0], &ev->ports[1], W);
     ev->y[0] = ev->x[0];
     ev->y[1] = W;
     return EDL_OK;
