@@ -75,49 +75,70 @@ static void sum_node(sim_node *sn) {
     }
 }
 
+/* The outputs of one evaluation group (a feedthrough cycle in passes),
+ * each component's inputs gathered first: 0, 1 after a DISCARD (recorded),
+ * -1 on an error. */
+static int run_group(edl_sim *s, const eval_group *gr, double t, const double *x) {
+    int worst = 0;
+    for (int pass = 0; pass < gr->passes; pass++)
+        for (int q = 0; q < gr->len; q++) {
+            int c = s->order[gr->start + q];
+            const edl_component_desc *d = s->inst[c].d;
+            double *u = s->u[c];
+            for (uint32_t j = 0; j < d->ninputs; j++) u[j] = *s->usrc[c][j];
+            edl_eval ev = {t, x + s->xoff[c], s->ports[c], u, s->y[c], NULL};
+            edl_status st = d->compute_outputs(s->inst[c].self, &ev);
+            /* in a cyclic group only the last pass counts: earlier
+             * passes may see inputs that are not settled yet */
+            if (pass + 1 < gr->passes && st == EDL_DISCARD) continue;
+            if (st >= EDL_DISCARD) {
+                record_fail(s, c, -1, t, st);
+                if (st > EDL_DISCARD) return -1;
+                worst = 1;
+            }
+        }
+    return worst;
+}
+
+/* The derivatives of component c, its inputs gathered again (a component
+ * evaluated in the first phase gathered them before the feedthrough
+ * components that feed it had run): 0, 1 after a DISCARD or a non-finite
+ * derivative (recorded, recoverable: a smaller step may avoid it), -1 on an
+ * error. */
+static int run_derivatives(edl_sim *s, int c, double t, const double *x, double *xdot) {
+    const edl_component_desc *d = s->inst[c].d;
+    double *u = s->u[c];
+    int worst = 0;
+    for (uint32_t j = 0; j < d->ninputs; j++) u[j] = *s->usrc[c][j];
+    edl_eval ev = {t, x + s->xoff[c], s->ports[c], u, s->y[c], xdot + s->xoff[c]};
+    edl_status st = d->compute_derivatives(s->inst[c].self, &ev);
+    if (st >= EDL_DISCARD) {
+        record_fail(s, c, -1, t, st);
+        if (st > EDL_DISCARD) return -1;
+        worst = 1;
+    }
+    for (int j = 0; j < s->nx[c]; j++)
+        if (!isfinite(xdot[s->xoff[c] + j])) {
+            record_fail(s, c, j, t, EDL_ERROR);
+            worst = 1;
+        }
+    return worst;
+}
+
 int edl__rhs(edl_sim *s, double t, const double *x, double *xdot) {
     s->st.rhs_evals++;
     edl__inputs_at(s, t);
     int worst = 0;
     for (int g = 0; g < s->ngroups; g++) {
-        const eval_group *gr = &s->groups[g];
-        for (int pass = 0; pass < gr->passes; pass++)
-            for (int q = 0; q < gr->len; q++) {
-                int c = s->order[gr->start + q];
-                const edl_component_desc *d = s->inst[c].d;
-                double *u = s->u[c];
-                for (uint32_t j = 0; j < d->ninputs; j++) u[j] = *s->usrc[c][j];
-                edl_eval ev = {t, x + s->xoff[c], s->ports[c], u, s->y[c], NULL};
-                edl_status st = d->compute_outputs(s->inst[c].self, &ev);
-                /* in a cyclic group only the last pass counts: earlier
-                 * passes may see inputs that are not settled yet */
-                if (pass + 1 < gr->passes && st == EDL_DISCARD) continue;
-                if (st >= EDL_DISCARD) {
-                    record_fail(s, c, -1, t, st);
-                    if (st > EDL_DISCARD) return -1;
-                    worst = 1;
-                }
-            }
+        int w = run_group(s, &s->groups[g], t, x);
+        if (w < 0) return -1;
+        worst |= w;
     }
     for (int k = 0; k < s->nnodes; k++) sum_node(&s->nodes[k]);
     for (int q = 0; q < s->nwith_states; q++) {
-        int c = s->with_states[q];
-        const edl_component_desc *d = s->inst[c].d;
-        /* inputs again: a component evaluated in the first phase gathered
-         * them before the feedthrough components that feed it had run */
-        for (uint32_t j = 0; j < d->ninputs; j++) s->u[c][j] = *s->usrc[c][j];
-        edl_eval ev = {t, x + s->xoff[c], s->ports[c], s->u[c], s->y[c], xdot + s->xoff[c]};
-        edl_status st = d->compute_derivatives(s->inst[c].self, &ev);
-        if (st >= EDL_DISCARD) {
-            record_fail(s, c, -1, t, st);
-            if (st > EDL_DISCARD) return -1;
-            worst = 1;
-        }
-        for (int j = 0; j < s->nx[c]; j++)
-            if (!isfinite(xdot[s->xoff[c] + j])) {
-                record_fail(s, c, j, t, EDL_ERROR);
-                worst = 1; /* recoverable first: a smaller step may avoid it */
-            }
+        int w = run_derivatives(s, s->with_states[q], t, x, xdot);
+        if (w < 0) return -1;
+        worst |= w;
     }
     if (worst) s->st.discards++;
     return worst;
@@ -136,41 +157,15 @@ static int rhs_colour(edl_sim *s, double t, const double *x, double *xdot, int c
     s->st.rhs_evals++;
     int worst = 0;
     for (int q0 = go[col]; q0 < go[col + 1]; q0++) {
-        const eval_group *gr = &s->groups[L[q0]];
-        for (int pass = 0; pass < gr->passes; pass++)
-            for (int q = 0; q < gr->len; q++) {
-                int c = s->order[gr->start + q];
-                const edl_component_desc *d = s->inst[c].d;
-                double *u = s->u[c];
-                for (uint32_t j = 0; j < d->ninputs; j++) u[j] = *s->usrc[c][j];
-                edl_eval ev = {t, x + s->xoff[c], s->ports[c], u, s->y[c], NULL};
-                edl_status st = d->compute_outputs(s->inst[c].self, &ev);
-                if (pass + 1 < gr->passes && st == EDL_DISCARD) continue;
-                if (st >= EDL_DISCARD) {
-                    record_fail(s, c, -1, t, st);
-                    if (st > EDL_DISCARD) return -1;
-                    worst = 1;
-                }
-            }
+        int w = run_group(s, &s->groups[L[q0]], t, x);
+        if (w < 0) return -1;
+        worst |= w;
     }
     for (int k = 0; k < s->nnodes; k++) sum_node(&s->nodes[k]);
     for (int q = dof[col]; q < dof[col + 1]; q++) {
-        int c = L[q];
-        const edl_component_desc *d = s->inst[c].d;
-        double *u = s->u[c];
-        for (uint32_t j = 0; j < d->ninputs; j++) u[j] = *s->usrc[c][j];
-        edl_eval ev = {t, x + s->xoff[c], s->ports[c], u, s->y[c], xdot + s->xoff[c]};
-        edl_status st = d->compute_derivatives(s->inst[c].self, &ev);
-        if (st >= EDL_DISCARD) {
-            record_fail(s, c, -1, t, st);
-            if (st > EDL_DISCARD) return -1;
-            worst = 1;
-        }
-        for (int j = 0; j < s->nx[c]; j++)
-            if (!isfinite(xdot[s->xoff[c] + j])) {
-                record_fail(s, c, j, t, EDL_ERROR);
-                worst = 1;
-            }
+        int w = run_derivatives(s, L[q], t, x, xdot);
+        if (w < 0) return -1;
+        worst |= w;
     }
     if (worst) s->st.discards++;
     return worst;
