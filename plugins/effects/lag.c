@@ -5,17 +5,17 @@
  * component output and a model output; an actuator's when it sits between a
  * model input and the component it drives).  The output is the state (no
  * feedthrough); at a steady state y = u.  The dead time keeps a history of
- * the input (delay.h) recorded in step_completed().
+ * the input (edl/deadtime.h) recorded in step_completed().
  */
 #include "effects.h"
-#include "delay.h"
+#include "edl/deadtime.h"
 
 enum { P_TAU, P_TAU_D, P_DT_HIST, P_Y_INIT, P_Y_NOM, NPAR };
 
 typedef struct {
     fx_host h;
     double tau, y_init, y_nom;
-    fx_delay d;
+    edl_deadtime d;
 } lag;
 
 static const edl_param_desc params[] = {
@@ -49,7 +49,7 @@ static edl_status setup(void *self, const edl_host_t *host, void *ctx, const dou
     a->tau = rp[P_TAU];
     a->y_init = rp[P_Y_INIT];
     a->y_nom = rp[P_Y_NOM];
-    return fx_delay_init(&a->d, host, ctx, rp[P_TAU_D], rp[P_DT_HIST]) ? EDL_ERROR : EDL_OK;
+    return edl_deadtime_init(&a->d, host, ctx, rp[P_TAU_D], rp[P_DT_HIST], "tau_d") ? EDL_ERROR : EDL_OK;
 }
 
 static edl_status initial_state(void *self, double *x0, double *nominal) {
@@ -67,19 +67,19 @@ static edl_status outputs(void *self, const edl_eval *ev) {
 static edl_status derivatives(void *self, const edl_eval *ev) {
     lag *a = self;
     if (fx_input_missing(&a->h, ev->u[0], "u")) return EDL_ERROR;
-    ev->xdot[0] = (fx_delay_value(&a->d, ev->t, ev->u[0]) - ev->x[0]) / a->tau;
+    ev->xdot[0] = (edl_deadtime_value(&a->d, ev->t, ev->u[0]) - ev->x[0]) / a->tau;
     return EDL_OK;
 }
 
 static edl_status step_completed(void *self, double t, const double *x, const double *u) {
     lag *a = self;
-    fx_delay_record(&a->d, t, u[0]);
+    edl_deadtime_record(&a->d, t, u[0]);
     return EDL_OK;
 }
 
 static void teardown(void *self) {
     lag *a = self;
-    if (a->h.host) fx_delay_free(&a->d, a->h.host);
+    if (a->h.host) edl_deadtime_free(&a->d, a->h.host);
 }
 
 const edl_component_desc edl_effects_lag_desc = {

@@ -5,19 +5,19 @@
  *     d u_2/dt = (u_egr(t - tau_degr) - u_2) / tau_egr2
  *     u_act    = K_egr u_1 - (K_egr - 1) u_2
  * whose difference gives the valve its overshoot.  The dead time keeps a
- * history of the command (deadtime.h) recorded in step_completed(); outputs
+ * history of the command (edl/deadtime.h) recorded in step_completed(); outputs
  * depend on the states only (no feedthrough).
  */
 #include <math.h>
 #include "we2011.h"
-#include "deadtime.h"
+#include "edl/deadtime.h"
 
 enum { P_TAU_DEGR, P_TAU_EGR1, P_TAU_EGR2, P_K_EGR, P_U_INIT, P_DT_HIST, NPAR };
 
 typedef struct {
     we_host h;
     double tau1, tau2, K, u_init;
-    we_deadtime dt;
+    edl_deadtime dt;
 } actuator_egr;
 
 static const edl_param_desc params[] = {
@@ -54,7 +54,7 @@ static edl_status setup(void *self, const edl_host_t *host, void *ctx, const dou
     a->tau2 = rp[P_TAU_EGR2];
     a->K = rp[P_K_EGR];
     a->u_init = rp[P_U_INIT];
-    return we_deadtime_init(&a->dt, host, ctx, rp[P_TAU_DEGR], rp[P_DT_HIST], "tau_degr")
+    return edl_deadtime_init(&a->dt, host, ctx, rp[P_TAU_DEGR], rp[P_DT_HIST], "tau_degr")
                ? EDL_ERROR : EDL_OK;
 }
 
@@ -73,7 +73,7 @@ static edl_status outputs(void *self, const edl_eval *ev) {
 static edl_status derivatives(void *self, const edl_eval *ev) {
     actuator_egr *a = self;
     if (we_input_missing(&a->h, ev->u[0], "u_egr")) return EDL_ERROR;
-    double u_d = we_deadtime_value(&a->dt, ev->t, ev->u[0]);
+    double u_d = edl_deadtime_value(&a->dt, ev->t, ev->u[0]);
     ev->xdot[0] = (u_d - ev->x[0]) / a->tau1;
     ev->xdot[1] = (u_d - ev->x[1]) / a->tau2;
     return EDL_OK;
@@ -81,13 +81,13 @@ static edl_status derivatives(void *self, const edl_eval *ev) {
 
 static edl_status step_completed(void *self, double t, const double *x, const double *u) {
     actuator_egr *a = self;
-    we_deadtime_record(&a->dt, t, u[0]);
+    edl_deadtime_record(&a->dt, t, u[0]);
     return EDL_OK;
 }
 
 static void teardown(void *self) {
     actuator_egr *a = self;
-    if (a->h.host) we_deadtime_free(&a->dt, a->h.host);
+    if (a->h.host) edl_deadtime_free(&a->dt, a->h.host);
 }
 
 const edl_component_desc we2011_actuator_egr_desc = {

@@ -2,19 +2,19 @@
  * we2011.actuator_vgt — the VGT actuator of the WE2011 model: the command
  * delayed by tau_dvgt, then a first-order lag,
  *     d u_vgt_lag / dt = (u_vgt(t - tau_dvgt) - u_vgt_lag) / tau_vgt,   u_act = u_vgt_lag.
- * The dead time keeps a history of the command (deadtime.h) recorded in
+ * The dead time keeps a history of the command (edl/deadtime.h) recorded in
  * step_completed(); outputs depend on the state only (no feedthrough).
  */
 #include <math.h>
 #include "we2011.h"
-#include "deadtime.h"
+#include "edl/deadtime.h"
 
 enum { P_TAU_DVGT, P_TAU_VGT, P_U_INIT, P_DT_HIST, NPAR };
 
 typedef struct {
     we_host h;
     double tau, u_init;
-    we_deadtime dt;
+    edl_deadtime dt;
 } actuator_vgt;
 
 static const edl_param_desc params[] = {
@@ -45,7 +45,7 @@ static edl_status setup(void *self, const edl_host_t *host, void *ctx, const dou
     a->h.ctx = ctx;
     a->tau = rp[P_TAU_VGT];
     a->u_init = rp[P_U_INIT];
-    return we_deadtime_init(&a->dt, host, ctx, rp[P_TAU_DVGT], rp[P_DT_HIST], "tau_dvgt")
+    return edl_deadtime_init(&a->dt, host, ctx, rp[P_TAU_DVGT], rp[P_DT_HIST], "tau_dvgt")
                ? EDL_ERROR : EDL_OK;
 }
 
@@ -63,20 +63,20 @@ static edl_status outputs(void *self, const edl_eval *ev) {
 static edl_status derivatives(void *self, const edl_eval *ev) {
     actuator_vgt *a = self;
     if (we_input_missing(&a->h, ev->u[0], "u_vgt")) return EDL_ERROR;
-    double u_d = we_deadtime_value(&a->dt, ev->t, ev->u[0]);
+    double u_d = edl_deadtime_value(&a->dt, ev->t, ev->u[0]);
     ev->xdot[0] = (u_d - ev->x[0]) / a->tau;
     return EDL_OK;
 }
 
 static edl_status step_completed(void *self, double t, const double *x, const double *u) {
     actuator_vgt *a = self;
-    we_deadtime_record(&a->dt, t, u[0]);
+    edl_deadtime_record(&a->dt, t, u[0]);
     return EDL_OK;
 }
 
 static void teardown(void *self) {
     actuator_vgt *a = self;
-    if (a->h.host) we_deadtime_free(&a->dt, a->h.host);
+    if (a->h.host) edl_deadtime_free(&a->dt, a->h.host);
 }
 
 const edl_component_desc we2011_actuator_vgt_desc = {
