@@ -9,9 +9,7 @@
 #include <cvode/cvode.h>
 #include "sim_impl.h"
 
-/* ---- component bitsets ---------------------------------------------------- */
-typedef struct { int words; uint64_t *b; } bitsets; /* nc sets of nc bits */
-static uint64_t *bs(bitsets *B, int i) { return B->b + (size_t)i * B->words; }
+/* ---- bitsets (sets of states) ---------------------------------------------- */
 static void bs_set(uint64_t *s, int j) { s[j >> 6] |= 1ull << (j & 63); }
 static int bs_has(const uint64_t *s, int j) { return (int)((s[j >> 6] >> (j & 63)) & 1); }
 static int bs_or(uint64_t *d, const uint64_t *s, int w) {
@@ -121,42 +119,143 @@ static int build_order(edl_sim *s, edges *E) {
 }
 
 /* ---- sparsity pattern --------------------------------------------------- */
-static int build_pattern(edl_sim *s, edges *reads, edges *nodeflows, uint64_t **sout, uint64_t **dep) {
-    int nc = s->nc, w = (nc + 63) / 64;
-    bitsets Sout = {w, calloc((size_t)nc * w, sizeof(uint64_t))};
-    bitsets D = {w, calloc((size_t)nc * w, sizeof(uint64_t))};
-    for (int i = 0; i < nc; i++) bs_set(bs(&Sout, i), i);
-    /* Sout(C) = {C} u Sout(A) for A read by a feedthrough C, to a fixed point. */
-    for (int changed = 1; changed;) {
-        changed = 0;
-        for (int k = 0; k < reads->n; k++) {
-            int a = reads->from[k], c = reads->to[k];
-            if (s->inst[c].d->flags & EDL_FEEDTHROUGH) changed |= bs_or(bs(&Sout, c), bs(&Sout, a), w);
+/* The pattern is built over state bitsets: for every value a component
+ * writes in outputs() (a port's flow or potential, an output) the states it
+ * is computed from, then for every derivative.  A value reads its own
+ * component's states and its sources as the component declares them
+ * (org.edl.dependencies/1; undeclared: all of them): the potential of the
+ * node a FLOW port is on (the node owner's port value) and the output that
+ * feeds an input.  A derivative also reads the flows at its NODE ports.
+ * The sets grow along feedthrough chains to a fixed point. */
+typedef struct {
+    const edl_dependencies *ext;
+    int ft; /* values may read ports and inputs */
+} dep_view;
+
+static int mask_has(uint64_t mask, uint32_t k) { return k < 64 ? (int)((mask >> k) & 1u) : mask == EDL_DEP_ALL; }
+
+/* What result (kind, index) of a component reads; an undeclared result all of it. */
+static void dep_masks(const edl_component_desc *d, const dep_view *v, edl_result_kind kind, uint32_t index,
+                      uint64_t *ports, uint64_t *inputs, uint64_t *states) {
+    int reads_all = kind == EDL_RESULT_DERIVATIVE || v->ft;
+    *ports = *inputs = reads_all ? EDL_DEP_ALL : 0;
+    *states = EDL_DEP_ALL;
+    for (uint32_t k = 0; v->ext && k < v->ext->count; k++) {
+        const edl_dependency *e = &v->ext->deps[k];
+        if (e->kind != kind || e->index != index) continue;
+        *ports = reads_all ? e->ports : 0;
+        *inputs = reads_all ? e->inputs : 0;
+        *states = e->states;
+        break;
+    }
+    /* more than 64 of a kind: a mask can only say "some", read as all */
+    if (d->nports > 64 && *ports) *ports = EDL_DEP_ALL;
+    if (d->ninputs > 64 && *inputs) *inputs = EDL_DEP_ALL;
+    if (d->nstates > 64 && *states) *states = EDL_DEP_ALL;
+}
+
+static void or_states(uint64_t *set, const edl_sim *s, int c, uint64_t states) {
+    for (int k = 0; k < s->nx[c]; k++)
+        if (mask_has(states, (uint32_t)k)) bs_set(set, s->xoff[c] + k);
+}
+
+/* *sout: per component the union of its values' sets (the FD plan re-runs a
+ * component whose values a colour reaches); *dep: per component the union
+ * of its derivatives' sets.  Both nc sets of n bits. */
+static int build_pattern(edl_sim *s, uint64_t **sout, uint64_t **dep) {
+    const edl_model *m = s->m;
+    int nc = s->nc, n = s->n, w = (n + 63) / 64, nv = 0, nin = 0;
+    int *vbase = malloc((nc + 1) * sizeof(int)), *ibase = malloc((nc + 1) * sizeof(int));
+    dep_view *dv = malloc((nc + 1) * sizeof(dep_view));
+    for (int c = 0; c < nc; c++) {
+        const edl_component_desc *d = s->inst[c].d;
+        vbase[c] = nv; ibase[c] = nin;
+        nv += (int)(d->nports + d->noutputs);
+        nin += (int)d->ninputs;
+        dv[c].ext = d->get_extension ? d->get_extension(EDL_EXT_DEPENDENCIES) : NULL;
+        dv[c].ft = (d->flags & EDL_FEEDTHROUGH) != 0;
+    }
+    vbase[nc] = nv; ibase[nc] = nin;
+    /* sources: the value a FLOW port reads (-1: open or a NODE port), the
+     * node a NODE port owns (-1: none), the value an input reads (-1: a
+     * model input or left open) */
+    int *flow_src = malloc((nv + 1) * sizeof(int)), *node_of = malloc((nv + 1) * sizeof(int));
+    int *in_src = malloc((nin + 1) * sizeof(int));
+    for (int k = 0; k < nv; k++) flow_src[k] = node_of[k] = -1;
+    for (int k = 0; k < nin; k++) in_src[k] = -1;
+    for (int k = 0; k < m->nnodes; k++) {
+        const model_node *nd = &m->nodes[k];
+        const model_end *o = &nd->ends[0];
+        if (nd->kind == NODE_SIGNAL) {
+            int src = vbase[o->comp] + (int)s->inst[o->comp].d->nports + o->index;
+            for (int j = 1; j < nd->n; j++) in_src[ibase[nd->ends[j].comp] + nd->ends[j].index] = src;
+            continue;
+        }
+        node_of[vbase[o->comp] + o->index] = k;
+        for (int j = 1; j < nd->n; j++) flow_src[vbase[nd->ends[j].comp] + nd->ends[j].index] = vbase[o->comp] + o->index;
+    }
+    uint64_t *V = calloc((size_t)(nv + 1) * w, sizeof(uint64_t)), *R = calloc((size_t)(n + 1) * w, sizeof(uint64_t));
+    uint64_t *So = calloc((size_t)(nc + 1) * w, sizeof(uint64_t)), *De = calloc((size_t)(nc + 1) * w, sizeof(uint64_t));
+    /* per value its source values, CSR */
+    int *sp = calloc(nv + 1, sizeof(int)), cap = 4 * nv + 16, ns = 0, *sv = malloc(cap * sizeof(int));
+    for (int c = 0; c < nc; c++) {
+        const edl_component_desc *d = s->inst[c].d;
+        for (uint32_t r = 0; r < d->nports + d->noutputs; r++) {
+            uint64_t mp, mi, ms;
+            int isport = r < d->nports;
+            dep_masks(d, &dv[c], isport ? EDL_RESULT_PORT : EDL_RESULT_OUTPUT, isport ? r : r - d->nports, &mp, &mi, &ms);
+            int v = vbase[c] + (int)r;
+            or_states(V + (size_t)v * w, s, c, ms);
+            if (ns + (int)(d->nports + d->ninputs) > cap) { cap = 2 * (ns + (int)(d->nports + d->ninputs)); sv = realloc(sv, cap * sizeof(int)); }
+            for (uint32_t p = 0; p < d->nports; p++)
+                if (mask_has(mp, p) && flow_src[vbase[c] + p] >= 0) sv[ns++] = flow_src[vbase[c] + p];
+            for (uint32_t i = 0; i < d->ninputs; i++)
+                if (mask_has(mi, i) && in_src[ibase[c] + i] >= 0) sv[ns++] = in_src[ibase[c] + i];
+            sp[v + 1] = ns;
         }
     }
-    for (int i = 0; i < nc; i++) bs_or(bs(&D, i), bs(&Sout, i), w);
-    for (int k = 0; k < reads->n; k++) bs_or(bs(&D, reads->to[k]), bs(&Sout, reads->from[k]), w);
-    for (int k = 0; k < nodeflows->n; k++) /* a node owner's derivative reads its FLOW ports' flows */
-        bs_or(bs(&D, nodeflows->to[k]), bs(&Sout, nodeflows->from[k]), w);
-    /* CSC: column j (state of comp A) has rows = states of every C with A in D(C). */
-    int n = s->n;
-    s->colptr = malloc((n + 1) * sizeof(int));
-    int cap = 16 * n + 16;
-    s->rowind = malloc(cap * sizeof(int));
-    int nnz = 0;
-    for (int a = 0; a < nc; a++)
-        for (int ja = 0; ja < s->nx[a]; ja++) {
-            s->colptr[s->xoff[a] + ja] = nnz;
-            for (int c = 0; c < nc; c++) {
-                if (!s->nx[c] || !bs_has(bs(&D, c), a)) continue;
-                if (nnz + s->nx[c] > cap) { cap = 2 * (nnz + s->nx[c]); s->rowind = realloc(s->rowind, cap * sizeof(int)); }
-                for (int r = 0; r < s->nx[c]; r++) s->rowind[nnz++] = s->xoff[c] + r;
+    for (int changed = 1; changed;) {
+        changed = 0;
+        for (int v = 0; v < nv; v++)
+            for (int q = sp[v]; q < sp[v + 1]; q++) changed |= bs_or(V + (size_t)v * w, V + (size_t)sv[q] * w, w);
+    }
+    for (int c = 0; c < nc; c++) {
+        const edl_component_desc *d = s->inst[c].d;
+        for (int v = vbase[c]; v < vbase[c + 1]; v++) bs_or(So + (size_t)c * w, V + (size_t)v * w, w);
+        for (int k = 0; k < s->nx[c]; k++) {
+            uint64_t mp, mi, ms, *row = R + (size_t)(s->xoff[c] + k) * w;
+            dep_masks(d, &dv[c], EDL_RESULT_DERIVATIVE, (uint32_t)k, &mp, &mi, &ms);
+            bs_set(row, s->xoff[c] + k); /* the diagonal, for I - gamma J */
+            or_states(row, s, c, ms);
+            for (uint32_t p = 0; p < d->nports; p++) {
+                if (!mask_has(mp, p)) continue;
+                int v = vbase[c] + (int)p;
+                if (flow_src[v] >= 0) bs_or(row, V + (size_t)flow_src[v] * w, w);
+                if (node_of[v] >= 0) {
+                    const model_node *nd = &m->nodes[node_of[v]];
+                    for (int j = 1; j < nd->n; j++) bs_or(row, V + (size_t)(vbase[nd->ends[j].comp] + nd->ends[j].index) * w, w);
+                }
             }
+            for (uint32_t i = 0; i < d->ninputs; i++)
+                if (mask_has(mi, i) && in_src[ibase[c] + i] >= 0) bs_or(row, V + (size_t)in_src[ibase[c] + i] * w, w);
+            bs_or(De + (size_t)c * w, row, w);
         }
-    s->colptr[n] = nnz;
-    s->nnz = nnz;
-    *sout = Sout.b; /* for build_fd_plan */
-    *dep = D.b;
+    }
+    /* CSC: column j holds the rows whose set has bit j, in ascending order */
+    s->colptr = calloc(n + 1, sizeof(int));
+    for (int i = 0; i < n; i++)
+        for (int j = 0; j < n; j++) if (bs_has(R + (size_t)i * w, j)) s->colptr[j + 1]++;
+    for (int j = 0; j < n; j++) s->colptr[j + 1] += s->colptr[j];
+    s->nnz = s->colptr[n];
+    s->rowind = malloc((s->nnz + 1) * sizeof(int));
+    int *fill = malloc((n + 1) * sizeof(int));
+    memcpy(fill, s->colptr, (n + 1) * sizeof(int));
+    for (int i = 0; i < n; i++)
+        for (int j = 0; j < n; j++) if (bs_has(R + (size_t)i * w, j)) s->rowind[fill[j]++] = i;
+    free(fill); free(vbase); free(ibase); free(dv); free(flow_src); free(node_of); free(in_src);
+    free(V); free(R); free(sp); free(sv);
+    *sout = So;
+    *dep = De;
     return 0;
 }
 
@@ -196,10 +295,10 @@ static void build_colors(edl_sim *s) {
 }
 
 /* The FD plan: per colour, the evaluation groups that must run again when
- * the colour's columns are perturbed (a component whose outputs depend on a
- * perturbed component, Sout, or did so for the previous colour, whose
+ * the colour's columns are perturbed (a component with a value computed from
+ * a perturbed state, sout, or that had one for the previous colour, whose
  * perturbed values are still in the buffers) and the state-holding
- * components whose derivatives the colour reaches (D).  Everything else
+ * components whose derivatives the colour reaches (dep).  Everything else
  * keeps its base-point values in the buffers, bit for bit what a full
  * evaluation would compute again (outputs are pure in t, x, inputs).
  * Stored after the colour offsets in color_start (the layout is read by
@@ -210,7 +309,7 @@ static void build_colors(edl_sim *s) {
  *   [3 nk, ...)       L: group indices, then component indices
  * with nk = ncolors + 1. */
 static int build_fd_plan(edl_sim *s, const uint64_t *sout, const uint64_t *dep) {
-    int nc = s->nc, w = (nc + 63) / 64, ncol = s->ncolors, nk = ncol + 1;
+    int nc = s->nc, w = (s->n + 63) / 64, ncol = s->ncolors, nk = ncol + 1;
     size_t cap = 3 * (size_t)nk + (size_t)ncol * (s->ngroups + s->nwith_states) + 1;
     int *cs = malloc(cap * sizeof(int)), *gl = malloc(((size_t)ncol * s->ngroups + 1) * sizeof(int)),
         *dl = malloc(((size_t)ncol * s->nwith_states + 1) * sizeof(int));
@@ -225,11 +324,7 @@ static int build_fd_plan(edl_sim *s, const uint64_t *sout, const uint64_t *dep) 
     go[0] = dof[0] = 0;
     for (int c = 0; c < ncol; c++) {
         memset(A, 0, (size_t)w * sizeof(uint64_t));
-        for (int q = s->color_start[c]; q < s->color_start[c + 1]; q++) {
-            int j = s->color_cols[q], a = 0;
-            while (a < nc && !(s->nx[a] && j >= s->xoff[a] && j < s->xoff[a] + s->nx[a])) a++;
-            if (a < nc) bs_set(A, a);
-        }
+        for (int q = s->color_start[c]; q < s->color_start[c + 1]; q++) bs_set(A, s->color_cols[q]);
         for (int i = 0; i < nc; i++) {
             const uint64_t *so = sout + (size_t)i * w;
             int hit = 0;
@@ -313,7 +408,7 @@ static int make_instances(edl_sim *s) {
     return 0;
 }
 
-static int wire(edl_sim *s, edges *reads, edges *nodeflows) {
+static int wire(edl_sim *s, edges *reads) {
     const edl_model *m = s->m;
     int nports = 0, nin = 0;
     for (int i = 0; i < s->nc; i++) { nports += (int)s->inst[i].d->nports; nin += (int)s->inst[i].d->ninputs; }
@@ -371,7 +466,6 @@ static int wire(edl_sim *s, edges *reads, edges *nodeflows) {
             pio->connected = 1;
             sn->flows[j - 1] = pio->flow;
             edge_add(reads, sn->comp, nd->ends[j].comp);
-            edge_add(nodeflows, nd->ends[j].comp, sn->comp);
         }
     }
     s->in_val = calloc(m->ninputs + 1, sizeof(double));
@@ -481,15 +575,15 @@ edl_sim *edl_sim_create(const edl_model *m, const edl_sim_options *o, edl_log *l
     s->xoff = calloc(s->nc + 1, sizeof(int));
     s->nx = calloc(s->nc + 1, sizeof(int));
     s->fail_comp = s->fail_state = -1;
-    edges reads = {0}, nodeflows = {0};
+    edges reads = {0};
     uint64_t *sout = NULL, *dep = NULL;
-    int bad = make_instances(s) || wire(s, &reads, &nodeflows) || build_order(s, &reads) ||
-              build_pattern(s, &reads, &nodeflows, &sout, &dep);
+    int bad = make_instances(s) || wire(s, &reads) || build_order(s, &reads) ||
+              build_pattern(s, &sout, &dep);
     if (!bad) build_colors(s);
     s->fd_rel = EDL_FD_REL;
     if (!bad) bad = build_fd_plan(s, sout, dep);
     free(sout); free(dep);
-    free(reads.from); free(reads.to); free(nodeflows.from); free(nodeflows.to);
+    free(reads.from); free(reads.to);
     if (!bad) bad = check_cycles(s);
     if (bad) { edl_sim_free(s); return NULL; }
     return s;

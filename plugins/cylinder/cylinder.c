@@ -256,6 +256,40 @@ static edl_status outputs(void *self, const edl_eval *ev) {
     return EDL_OK;
 }
 
+/* org.edl.dependencies/1.  The engine speed comes from the crank port or the
+ * n_e input; the charge (intake flow, lambda_v, W_ei) reads the intake
+ * manifold and the speed only; what the torque enters (the exhaust
+ * enthalpy, M_e, the heat to the block) also reads the exhaust manifold's
+ * pressure (pumping) and the fuel. */
+#define IN_ EDL_BIT(PORT_INTAKE)
+#define N_P EDL_BIT(PORT_CRANK)
+#define N_U EDL_BIT(U_N_E)
+#define GAS_ (IN_ | EDL_BIT(PORT_EXHAUST) | N_P)
+#define FUEL_ (N_U | EDL_BIT(U_U_DELTA))
+static const edl_dependency deps[] = {
+    {EDL_RESULT_PORT, PORT_INTAKE, IN_ | N_P, N_U, 0},
+    {EDL_RESULT_PORT, PORT_EXHAUST, GAS_, FUEL_, 0},
+    {EDL_RESULT_PORT, PORT_CRANK, GAS_, FUEL_, 0},
+    {EDL_RESULT_PORT, PORT_BLOCK, GAS_, FUEL_, 0},
+    {EDL_RESULT_OUTPUT, Y_W_EI, IN_ | N_P, N_U, 0},
+    {EDL_RESULT_OUTPUT, Y_W_F, N_P, FUEL_, 0},
+    {EDL_RESULT_OUTPUT, Y_W_EO, IN_ | N_P, FUEL_, 0},
+    {EDL_RESULT_OUTPUT, Y_M_E, GAS_, FUEL_, 0},
+    {EDL_RESULT_OUTPUT, Y_P_E, GAS_, FUEL_, 0},
+    {EDL_RESULT_OUTPUT, Y_P_ME, GAS_, FUEL_, 0},
+    {EDL_RESULT_OUTPUT, Y_P_MPHI, IN_ | N_P, FUEL_, 0},
+    {EDL_RESULT_OUTPUT, Y_LAMBDA, IN_ | N_P, FUEL_, 0},
+    {EDL_RESULT_OUTPUT, Y_LAMBDA_INV, IN_ | N_P, FUEL_, 0},
+    {EDL_RESULT_OUTPUT, Y_LAMBDA_V, IN_ | N_P, N_U, 0},
+    {EDL_RESULT_OUTPUT, Y_T_E, GAS_, FUEL_, 0},
+    {EDL_RESULT_OUTPUT, Y_Q_BLOCK, GAS_, FUEL_, 0},
+    {EDL_RESULT_OUTPUT, Y_X_CO2_IM, IN_, 0, 0},
+    {EDL_RESULT_OUTPUT, Y_W_UNBURNT, IN_ | N_P, FUEL_, 0},
+    {EDL_RESULT_OUTPUT, Y_N_E_USED, N_P, N_U, 0},
+    {EDL_RESULT_OUTPUT, Y_H_FUEL, GAS_, FUEL_, 0},
+};
+EDL_DECLARE_DEPENDENCIES(get_extension, deps)
+
 static const edl_component_desc cylinder_desc = {
     sizeof(edl_component_desc), "edl.cylinder.mean_value", "1.0.0",
     "Mean-value cylinder block of a four-stroke diesel: charge flow from the volumetric "
@@ -265,7 +299,7 @@ static const edl_component_desc cylinder_desc = {
     EDL_FEEDTHROUGH, sizeof(cylinder),
     EDL_COUNT(ports), ports, EDL_COUNT(params), params, 0, NULL,
     EDL_COUNT(inputs), inputs, EDL_COUNT(outputs_desc), outputs_desc,
-    setup, NULL, outputs, NULL, NULL, NULL, NULL};
+    setup, NULL, outputs, NULL, NULL, NULL, get_extension};
 
 static const edl_component_desc *const cylinder_components[] = {&cylinder_desc};
 EDL_DECLARE_PLUGIN("cylinder", cylinder_components);

@@ -365,6 +365,20 @@ static edl_status derivatives(void *self, const edl_eval *ev) {
     return EDL_OK;
 }
 
+/* org.edl.dependencies/1: outputs() reads the measured torque and the EGR
+ * fraction only in derivatives() (the integrators; of x_egr outputs() asks
+ * only whether it is NaN), so the commands do not depend on the states
+ * behind M_e and x_egr. */
+#define OUT_INPUTS_ (EDL_BIT(U_M_DEMAND) | EDL_BIT(U_N_E) | EDL_BIT(U_MOTORING) | EDL_BIT(U_P_IM) | EDL_BIT(U_P_AMB))
+#define OUT_DEP_(y) {EDL_RESULT_OUTPUT, y, 0, OUT_INPUTS_, EDL_DEP_ALL}
+static const edl_dependency deps[] = {
+    OUT_DEP_(Y_U_DELTA), OUT_DEP_(Y_U_VGT), OUT_DEP_(Y_U_EGR), OUT_DEP_(Y_U_THR),
+    OUT_DEP_(Y_PHI_INJ), OUT_DEP_(Y_THETA_NEEDLE), OUT_DEP_(Y_P_IM_SET), OUT_DEP_(Y_M_FF),
+    OUT_DEP_(Y_U_DELTA_FF), OUT_DEP_(Y_U_DELTA_SMOKE), OUT_DEP_(Y_W_AIR_EST), OUT_DEP_(Y_LAMBDA_EST),
+    OUT_DEP_(Y_FUEL_LIMIT),
+};
+EDL_DECLARE_DEPENDENCIES(get_extension, deps)
+
 const edl_component_desc eecu_diesel_desc = {
     sizeof(edl_component_desc), "edl.eecu.diesel", "1.0.0",
     "Engine control unit of a turbocharged EGR diesel (signal component, no ports): fuel from "
@@ -376,4 +390,4 @@ const edl_component_desc eecu_diesel_desc = {
     EDL_FEEDTHROUGH, sizeof(eecu),
     0, NULL, EDL_COUNT(params), params, EDL_COUNT(states), states,
     EDL_COUNT(inputs), inputs, EDL_COUNT(outputs_), outputs_,
-    setup, initial_state, outputs, derivatives, NULL, NULL, NULL};
+    setup, initial_state, outputs, derivatives, NULL, NULL, get_extension};

@@ -83,6 +83,15 @@ static edl_status derivatives(void *self, const edl_eval *ev) {
     return EDL_OK;
 }
 
+/* org.edl.dependencies/1: the reading W_meas is the state alone. */
+static const edl_dependency deps[] = {
+    {EDL_RESULT_PORT, 0, EDL_BIT(0) | EDL_BIT(1), 0, 0},
+    {EDL_RESULT_PORT, 1, EDL_BIT(0) | EDL_BIT(1), 0, 0},
+    {EDL_RESULT_OUTPUT, 0, 0, 0, EDL_BIT(0)},
+    {EDL_RESULT_OUTPUT, 1, EDL_BIT(0) | EDL_BIT(1), 0, 0},
+};
+EDL_DECLARE_DEPENDENCIES(get_extension, deps)
+
 const edl_component_desc edl_sensor_venturi_desc = {
     sizeof(edl_component_desc), "edl.sensor.venturi", "1.0.0",
     "Venturi flow meter between two gas nodes: W = Cd A2 sqrt(2 rho dp / (1 - beta^4)) "
@@ -90,4 +99,4 @@ const edl_component_desc edl_sensor_venturi_desc = {
     EDL_FEEDTHROUGH, sizeof(venturi_t),
     EDL_COUNT(ports), ports, EDL_COUNT(params), params, EDL_COUNT(states), states,
     0, NULL, EDL_COUNT(outputs), outputs,
-    setup, initial_state, eval_outputs, derivatives, NULL, NULL, NULL};
+    setup, initial_state, eval_outputs, derivatives, NULL, NULL, get_extension};

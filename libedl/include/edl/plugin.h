@@ -296,6 +296,43 @@ struct edl_host {
     void (*table_extent)(const edl_table *t, edl_table_extent *out);
 };
 
+/* ---- extension org.edl.dependencies/1 ---------------------------------
+ * What each result of a component is computed from, finer than
+ * EDL_FEEDTHROUGH (FMI 3's ModelStructure, at port level).  The host builds
+ * the Jacobian's sparsity pattern from it: a cylinder block whose intake
+ * flow reads the intake port and the crank but not the exhaust port keeps
+ * the exhaust manifold's states out of the intake manifold's rows.
+ * A result is one of
+ *   EDL_RESULT_PORT        port `index`: the flow a FLOW port writes, the
+ *                          potential a NODE port writes;
+ *   EDL_RESULT_OUTPUT      output `index`;
+ *   EDL_RESULT_DERIVATIVE  the derivative of state `index`;
+ * and it reads
+ *   ports   bit p: port p — a FLOW port's potential; a NODE port's summed
+ *           flow (derivatives only: outputs() sees no summed flows);
+ *   inputs  bit i: input i;
+ *   states  bit k: the component's own state k.
+ * EDL_DEP_ALL in a mask reads every one (also the only meaning of a mask
+ * for a component with more than 64 ports, inputs or states).  A result
+ * that is not listed, and every result of a component without the
+ * extension, reads all its component's ports, inputs and states (a
+ * component without EDL_FEEDTHROUGH: its states only, for what outputs()
+ * writes).  Declaring too little gives the solver a wrong Jacobian: the
+ * host's tests compare declarations with finite differences.  The returned
+ * table is static and immutable; it may be read from any thread. */
+#define EDL_EXT_DEPENDENCIES "org.edl.dependencies/1"
+#define EDL_DEP_ALL UINT64_MAX
+typedef enum { EDL_RESULT_PORT = 0, EDL_RESULT_OUTPUT = 1, EDL_RESULT_DERIVATIVE = 2 } edl_result_kind;
+typedef struct {
+    edl_result_kind kind;
+    uint32_t index;
+    uint64_t ports, inputs, states;
+} edl_dependency;
+typedef struct {
+    uint32_t count;
+    const edl_dependency *deps;
+} edl_dependencies;
+
 /* ---- the one exported symbol ------------------------------------------ */
 typedef struct {
     uint32_t abi_major;      /* EDL_ABI_MAJOR at build time */
@@ -327,6 +364,20 @@ typedef struct {
         edl__count, edl__get}
 
 #define EDL_COUNT(a) ((uint32_t)(sizeof(a) / sizeof((a)[0])))
+
+/* Convenience: FN, a get_extension offering the static edl_dependency array
+ * DEPS as org.edl.dependencies/1 (and no other extension).  EDL_BIT(k) is
+ * mask bit k. */
+#define EDL_BIT(k) (UINT64_C(1) << (k))
+static inline int edl_extension_is(const char *id, const char *want) {
+    while (*id && *id == *want) { id++; want++; }
+    return *id == *want;
+}
+#define EDL_DECLARE_DEPENDENCIES(FN, DEPS)                                         \
+    static const edl_dependencies FN##_table = {EDL_COUNT(DEPS), DEPS};            \
+    static const void *FN(const char *id) {                                       \
+        return edl_extension_is(id, EDL_EXT_DEPENDENCIES) ? (const void *)&FN##_table : NULL; \
+    }
 
 #ifdef __cplusplus
 }
