@@ -60,7 +60,7 @@ SCALE = """  egr_pct: {plugin: edl.signal.gain, k: 0.01}
 
 INPUTS = """  n_e: {to: [dyno.n_set, ecu.n_e], range: [500, 2500]}   # drive-shaft speed [rpm]; range: the speeds the maps cover
   M_demand: ecu.M_demand                # brake torque demand [N m]
-  motoring: {to: ecu.motoring, default: 0}
+  motoring: {to: ecu.motoring, default: 0, interpolation: hold}  # a 0/1 flag per cycle row
 """
 
 

@@ -297,9 +297,14 @@ static void parse_inputs(ctx_t *c, edl_model *m, yaml_node_t *map) {
                         parse_real(scalar(node(c, it[1])), &in->hi) || !(in->lo <= in->hi))
                         ERR(c, line_of(v), "input '%s': range must be [min, max] with min <= max", in->name);
                     else { in->has_range = 1; in->range_line = line_of(v); }
+                } else if (key && strcmp(key, "interpolation") == 0) {
+                    const char *how = scalar(v);
+                    if (how && strcmp(how, "hold") == 0) in->hold = 1;
+                    else if (how && strcmp(how, "linear") == 0) in->hold = 0;
+                    else ERR(c, line_of(v), "input '%s': interpolation must be 'linear' or 'hold'", in->name);
                 } else if (key && strcmp(key, "unit") == 0) {
                     /* documentation only */
-                } else ERR(c, line_of(node(c, q->key)), "input '%s': expected 'to', 'default', 'range', 'scale', 'offset' or 'unit'", in->name);
+                } else ERR(c, line_of(node(c, q->key)), "input '%s': expected 'to', 'default', 'range', 'interpolation', 'scale', 'offset' or 'unit'", in->name);
             }
         } else ERR(c, line_of(vn), "input '%s': expected a target 'component.input'", in->name);
         if (in->n == 0) ERR(c, in->line, "input '%s' feeds nothing", in->name);
@@ -638,6 +643,7 @@ int edl_model_write(const edl_model *m, const char *path, edl_log *log) {
         if (m->inputs[i].scale != 1.0) fprintf(f, "    scale: %.17g\n", m->inputs[i].scale);
         if (m->inputs[i].offset != 0.0) fprintf(f, "    offset: %.17g\n", m->inputs[i].offset);
         if (m->inputs[i].has_range) fprintf(f, "    range: [%.17g, %.17g]\n", m->inputs[i].lo, m->inputs[i].hi);
+        if (m->inputs[i].hold) fprintf(f, "    interpolation: hold\n");
     }
     if (m->noutputs) fprintf(f, "\noutputs:\n");
     for (int i = 0; i < m->noutputs; i++) {

@@ -38,6 +38,7 @@ typedef struct {
     int has_range;
     double lo, hi;   /* valid range of the cycle values (input's own unit) */
     int range_line;
+    int hold;        /* interpolation: hold (the row's value until the next row) */
     int line;
 } model_input;
 

@@ -29,11 +29,12 @@ void edl__inputs_at(edl_sim *s, double t) {
         if (w < 0) w = 0;
         if (w > 1) w = 1;
     }
+    int rh = s->hold_pin >= 0 ? s->hold_pin : nr >= 2 && tt[r + 1] <= t ? r + 1 : r;
     for (int i = 0; i < s->m->ninputs; i++) {
         int col = s->in_col[i];
         if (col < 0) continue;
         const double *v = edl_csv_col(c, col);
-        s->in_val[i] = nr >= 2 ? v[r] + w * (v[r + 1] - v[r]) : v[0];
+        s->in_val[i] = s->m->inputs[i].hold ? v[rh] : nr >= 2 ? v[r] + w * (v[r + 1] - v[r]) : v[0];
     }
     apply_scale(s);
 }
@@ -340,6 +341,7 @@ int edl_sim_bind_cycle(edl_sim *s, const edl_csv *c) {
     if (bad) return -1;
     s->cycle = c;
     s->cyc_row = 0;
+    s->hold_pin = s->hold_row = -1;
     s->row_checked = 0;
     return 0;
 }

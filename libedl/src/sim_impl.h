@@ -49,6 +49,11 @@ struct edl_sim {
     double *in_comp;          /* as the components see them: scale*in_val + offset */
     const edl_csv *cycle;
     int *in_col; int cyc_row;
+    /* inputs with interpolation: hold take the value of row hold_pin while
+     * it is >= 0 (the segment being integrated: its value also at the step
+     * ending on the next row); -1: of the last row at or before t */
+    int hold_pin;
+    int hold_row;             /* the segment the integrator is in, -1 before a (re)start */
     int row_checked;          /* cycle rows below this index passed the inputs' ranges */
     /* model outputs */
     const double **out_src; double *out_val;
@@ -73,6 +78,7 @@ struct edl_sim {
     int fail_comp, fail_state; double fail_t; edl_status fail_status;
     int fail_negative;        /* the failing state went below zero (else non-finite) */
     edl_sim_stats st;
+    edl_sim_stats st_cv0;    /* CVODE's counters before its last restart at a held input's jump */
     long fd_rhs;
     double fd_rel;   /* FD Jacobian increment relative to max(|x_j|, nominal_j) (sim_eval.c) */
     unsigned char *acc;       /* 1 for EDL_STATE_ACCUMULATOR states */

@@ -124,6 +124,8 @@ static int ensure_linear(edl_sim *s) {
 static int start_cvode(edl_sim *s) {
     if (ensure_linear(s)) return -1;
     memcpy(N_VGetArrayPointer(s->yv), s->x, (size_t)s->n * sizeof(double));
+    s->hold_row = -1;
+    memset(&s->st_cv0, 0, sizeof s->st_cv0);
     if (s->cvode) {
         CVodeReInit(s->cvode, s->t, s->yv);
         return 0;
@@ -226,6 +228,28 @@ static double next_breakpoint(const edl_sim *s, double t) {
     while (r > 0 && tt[r] > t) r--;
     while (r < nr && tt[r] <= t + 1e-13 * (1.0 + fabs(t))) r++; /* rows at t (to rounding) are behind */
     return r < nr ? tt[r] : INFINITY;
+}
+
+/* The last cycle row at or before t (to rounding, as next_breakpoint): the
+ * row a held input takes from t on. */
+static int hold_row_at(const edl_sim *s, double t) {
+    if (!s->cycle) return -1;
+    const double *tt = edl_csv_col(s->cycle, 0);
+    int nr = edl_csv_nrows(s->cycle), r = s->cyc_row < nr ? s->cyc_row : nr - 1;
+    while (r > 0 && tt[r] > t + 1e-13 * (1.0 + fabs(t))) r--;
+    while (r + 1 < nr && tt[r + 1] <= t + 1e-13 * (1.0 + fabs(t))) r++;
+    return r;
+}
+
+/* 1 when a held input changes between rows r0 and r1: the right-hand side
+ * jumps there, and CVODE's history from before the jump is of no use. */
+static int hold_jumps(const edl_sim *s, int r0, int r1) {
+    for (int i = 0; i < s->m->ninputs; i++)
+        if (s->m->inputs[i].hold && s->in_col[i] >= 0) {
+            const double *v = edl_csv_col(s->cycle, s->in_col[i]);
+            if (v[r0] != v[r1]) return 1;
+        }
+    return 0;
 }
 
 /* Cycle rows are checked against the inputs' ranges (model file 'range:')
@@ -332,10 +356,11 @@ static int start(edl_sim *s) {
 static void update_stats(edl_sim *s) {
     if (!s->cvode) return;
     long v;
-    if (!CVodeGetNumSteps(s->cvode, &v)) s->st.steps = v;
-    if (!CVodeGetNumLinSolvSetups(s->cvode, &v)) { s->st.lin_setups = v; s->st.klu_factorizations = v; }
-    if (!CVodeGetNumErrTestFails(s->cvode, &v)) s->st.err_test_fails = v;
-    if (!CVodeGetNumNonlinSolvConvFails(s->cvode, &v)) s->st.nonlin_conv_fails = v;
+    const edl_sim_stats *b = &s->st_cv0;
+    if (!CVodeGetNumSteps(s->cvode, &v)) s->st.steps = b->steps + v;
+    if (!CVodeGetNumLinSolvSetups(s->cvode, &v)) s->st.lin_setups = s->st.klu_factorizations = b->lin_setups + v;
+    if (!CVodeGetNumErrTestFails(s->cvode, &v)) s->st.err_test_fails = b->err_test_fails + v;
+    if (!CVodeGetNumNonlinSolvConvFails(s->cvode, &v)) s->st.nonlin_conv_fails = b->nonlin_conv_fails + v;
 }
 
 static const char *cv_flag_text(int flag) {
@@ -361,6 +386,7 @@ typedef struct { double dt, next; edl_row_fn row; void *user; int noutputs; } ou
 static int emit_rows_upto(edl_sim *s, double t_reached, out_ctl *oc, N_Vector tmp) {
     while (oc && oc->row && oc->next <= t_reached * (1 + 1e-14) + 1e-12) {
         double tout = oc->next;
+        s->hold_pin = hold_row_at(s, tout); /* a row at a cycle row shows that row's held value */
         double *xs = N_VGetArrayPointer(tmp);
         /* between steps: CVODE's interpolant; at the current point (or in
          * fixed-step mode, where rows fall on steps) the state itself */
@@ -391,10 +417,12 @@ static int integrate(edl_sim *s, double t_end, out_ctl *oc, volatile int *stop_f
         while (s->t < t_end - 1e-12 * (fabs(t_end) + 1)) {
             double hh = fmin(h, t_end - s->t);
             if (check_rows_upto(s, s->t + hh)) { rc = -1; break; }
+            s->hold_pin = hold_row_at(s, s->t);
             if (fixed_step(s, hh)) { edl__fail_message(s, "fixed-step integration failed"); rc = -1; break; }
             if (emit_rows_upto(s, s->t, oc, tmp)) { rc = -1; break; }
             if (stop_flag && *stop_flag) { rc = 1; break; }
         }
+        s->hold_pin = -1;
         if (tmp) N_VDestroy(tmp);
         return rc;
     }
@@ -402,6 +430,13 @@ static int integrate(edl_sim *s, double t_end, out_ctl *oc, volatile int *stop_f
         double bp = next_breakpoint(s, s->t);
         double stop = bp < t_end ? bp : t_end;
         if (check_rows_upto(s, stop)) { rc = -1; break; }
+        int hr = hold_row_at(s, s->t);
+        if (s->hold_row >= 0 && hr != s->hold_row && hold_jumps(s, s->hold_row, hr)) {
+            update_stats(s); /* ReInit zeroes CVODE's counters */
+            s->st_cv0 = s->st;
+            CVodeReInit(s->cvode, s->t, s->yv); /* a held input jumps at this row: restart BDF */
+        }
+        s->hold_row = s->hold_pin = hr;
         CVodeSetStopTime(s->cvode, stop);
         sunrealtype tret;
         s->fail_comp = -1;
@@ -429,6 +464,7 @@ static int integrate(edl_sim *s, double t_end, out_ctl *oc, volatile int *stop_f
         if (flag == CV_TSTOP_RETURN && stop >= t_end) break;
         if (stop_flag && *stop_flag) { rc = 1; break; }
     }
+    s->hold_pin = -1;
     update_stats(s);
     if (tmp) N_VDestroy(tmp);
     return rc;

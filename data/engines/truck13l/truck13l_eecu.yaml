@@ -182,7 +182,7 @@ connections:
 inputs:
   n_e: {to: [dyno.n_set, ecu.n_e], range: [500, 2500]}   # drive-shaft speed [rpm]; range: the speeds the maps cover
   M_demand: ecu.M_demand                # brake torque demand [N m]
-  motoring: {to: ecu.motoring, default: 0}
+  motoring: {to: ecu.motoring, default: 0, interpolation: hold}  # a 0/1 flag per cycle row
   T_cool_in: {to: block.T_cool_in, default: 358.15}  # engine coolant inlet [K]
   T_lt_cool: {to: egr_cooler.T_cool, default: 300.0}  # low-temperature circuit of the EGR cooler [K]
   W_cool: {to: block.W_cool, default: 2.5}          # engine coolant flow [kg/s]

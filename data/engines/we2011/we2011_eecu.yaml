@@ -158,9 +158,10 @@ inputs:
   n_e:                  # rpm
     to: [cyl.n_e, ecu.n_e]
   M_demand: ecu.M_demand  # N m
-  motoring:               # 0/1
+  motoring:               # 0/1, a flag per cycle row
     to: ecu.motoring
     default: 0
+    interpolation: hold
   p_amb:                  # Pa, as amb.p
     to: ecu.p_amb
     default: 101111.34146341463

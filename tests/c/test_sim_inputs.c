@@ -1,0 +1,91 @@
+/* test_sim_inputs — how cycle columns reach the components between rows:
+ * `interpolation: linear` (default) and `interpolation: hold` (the row's
+ * value until the next row, as a 0/1 flag per second of a test cycle).
+ * Two integrators fed by the same column u = 1, 3, 3, 0, 2 at t = 0..4 s:
+ * held, the integral at 4 s is the sum 7 (rectangles); linear, 7.5
+ * (trapezoids).  Exact for both solvers: CVODE at tight tolerance, and the
+ * fixed-step ROS2, whose last stage of a step ending on a row must still see
+ * the held value of the step's own segment (it integrates a constant
+ * exactly, so a step that saw the next row's value would be off by h/2 times
+ * the jump).  Rows at a cycle row show that row's held value. */
+#include "check.h"
+#include "edl/csv.h"
+#include "edl/model.h"
+#include "edl/registry.h"
+#include "edl/sim.h"
+
+static const char *model_text =
+    "components:\n"
+    "  held: {plugin: edl.signal.integrator}\n"
+    "  lin: {plugin: edl.signal.integrator}\n"
+    "inputs:\n"
+    "  u_hold: {to: held.u, interpolation: hold}\n"
+    "  u_lin: {to: lin.u, interpolation: linear}\n"
+    "outputs:\n"
+    "  y_hold: held.y_out\n"
+    "  y_lin: lin.y_out\n"
+    "  u_seen: held.u\n";
+static const char *cycle_text = "time,u_hold,u_lin\n0,1,1\n1,3,3\n2,3,3\n3,0,0\n4,2,2\n";
+
+typedef struct { double t[64], y_hold[64], y_lin[64], u[64]; int n; } rows;
+static int take(void *user, double t, const double *y, int ny) {
+    rows *r = user;
+    if (r->n < 64 && ny == 3) {
+        r->t[r->n] = t; r->y_hold[r->n] = y[0]; r->y_lin[r->n] = y[1]; r->u[r->n] = y[2];
+        r->n++;
+    }
+    return 0;
+}
+
+static double at(const rows *r, const double *v, double t) {
+    for (int i = 0; i < r->n; i++)
+        if (fabs(r->t[i] - t) < 1e-9) return v[i];
+    return NAN;
+}
+
+static void run(edl_model *m, edl_csv *c, edl_log *log, double fixed_step, const char *what) {
+    edl_sim_options o;
+    edl_sim_options_default(&o);
+    o.init = EDL_INIT_GIVEN;
+    o.rtol = o.atol = 1e-10;
+    o.fixed_step = fixed_step;
+    edl_sim *s = edl_sim_create(m, &o, log);
+    CHECK(s && edl_sim_bind_cycle(s, c) == 0 && edl_sim_initialize(s, 0.0) == 0, "%s: starts", what);
+    if (!s) return;
+    rows r = {0};
+    CHECK(edl_sim_run(s, 0.1, 4.0, take, &r, NULL) == 0, "%s: runs", what);
+    CHECK(r.n == 41, "%s: 41 rows (%d)", what, r.n);
+    CHECK_REL(at(&r, r.y_hold, 4.0), 7.0, 1e-9, 1.0);
+    CHECK_REL(at(&r, r.y_lin, 4.0), 7.5, 1e-9, 1.0);
+    CHECK_REL(at(&r, r.y_hold, 1.0), 1.0, 1e-9, 1.0);
+    CHECK_REL(at(&r, r.y_hold, 3.5), 7.0, 1e-9, 1.0);   /* u = 0 from 3 s */
+    CHECK(at(&r, r.u, 0.9) == 1.0 && at(&r, r.u, 1.0) == 3.0 && at(&r, r.u, 3.0) == 0.0,
+          "%s: the held value at 0.9 / 1.0 / 3.0 s is %g / %g / %g (expected 1 / 3 / 0)", what,
+          at(&r, r.u, 0.9), at(&r, r.u, 1.0), at(&r, r.u, 3.0));
+    edl_sim_free(s);
+}
+
+int main(void) {
+    int verbose = 0;
+    edl_log log = {edl_log_stderr, &verbose, 0};
+    edl_registry *reg = edl_registry_create(&log);
+    edl_registry_load_dir(reg, "build/plugins");
+    edl_model *m = edl_model_parse(model_text, strlen(model_text), "inputs.yaml", ".", reg, &log);
+    edl_csv *c = edl_csv_parse(cycle_text, strlen(cycle_text), "cycle.csv", &log);
+    CHECK(m && c, "model and cycle parse");
+    if (m && c) {
+        run(m, c, &log, 0.0, "CVODE");
+        run(m, c, &log, 0.1, "fixed step 0.1 s");
+    }
+    edl_csv_free(c);
+    edl_model_free(m);
+
+    /* a bad choice is refused with its line */
+    static const char bad[] = "components:\n  a: {plugin: edl.signal.integrator}\ninputs:\n  u: {to: a.u, interpolation: cubic}\n";
+    int errors = log.nerrors;
+    edl_model *mb = edl_model_parse(bad, strlen(bad), "bad.yaml", ".", reg, &log);
+    CHECK(mb == NULL && log.nerrors > errors, "interpolation: cubic is refused");
+    edl_model_free(mb);
+    edl_registry_free(reg);
+    return check_done();
+}
