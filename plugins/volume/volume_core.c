@@ -4,7 +4,6 @@
 #include "edl/gasmix.h"
 #include "volume_core.h"
 
-#define T_REF 298.15
 #define T_MIN 50.0   /* outside [T_MIN, T_MAX] a step has overshot: DISCARD */
 #define T_MAX 6000.0
 
@@ -35,20 +34,23 @@ edl_status vol_core_thermo(const vol_core *c, const double *x, vol_thermo *th) {
     for (int i = 0; i < EDL_NSPECIES; i++) th->X[i] = x[i] / m;
     double u = x[VOL_U] / m;
     /* Newton on f(T) = h(T) - R T - u, f' = cp - R = cv, started from the
-     * linearisation about 298.15 K (a pure function of x). */
-    edl_gas_props pr;
-    c->host->gas_props(c->ctx, T_REF, th->X, &pr);
-    double T = T_REF + (u - (pr.h - pr.R * T_REF)) / (pr.cp - pr.R);
+     * linearisation about the initial temperature (a constant, near where
+     * the volume runs: T stays a pure function of x, in 2-3 iterations).
+     * The iterate whose step is below 1e-12 T is taken with the properties
+     * just evaluated at it. */
+    edl_gas_props *pr = &th->pr;
+    double T0 = c->T_init;
+    c->host->gas_props(c->ctx, T0, th->X, pr);
+    double T = T0 + (u - (pr->h - pr->R * T0)) / (pr->cp - pr->R);
     int converged = 0;
     for (int k = 0; k < 50 && !converged; k++) {
         if (!(T > T_MIN && T < T_MAX)) return EDL_DISCARD;
-        c->host->gas_props(c->ctx, T, th->X, &pr);
-        double dT = (pr.h - pr.R * T - u) / (pr.cp - pr.R);
-        T -= dT;
+        c->host->gas_props(c->ctx, T, th->X, pr);
+        double dT = (pr->h - pr->R * T - u) / (pr->cp - pr->R);
         converged = fabs(dT) <= 1e-12 * T;
+        if (!converged) T -= dT;
     }
-    if (!converged || !(T > T_MIN && T < T_MAX)) return EDL_DISCARD;
-    c->host->gas_props(c->ctx, T, th->X, &th->pr);
+    if (!converged) return EDL_DISCARD;
     th->m = m;
     th->T = T;
     th->rho = m / c->V;
