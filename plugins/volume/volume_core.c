@@ -1,4 +1,5 @@
 /* volume_core.c — the shared mass/energy balance of the volume components. */
+#include <float.h>
 #include <math.h>
 #include <string.h>
 #include "edl/gasmix.h"
@@ -36,8 +37,10 @@ edl_status vol_core_thermo(const vol_core *c, const double *x, vol_thermo *th) {
     /* Newton on f(T) = h(T) - R T - u, f' = cp - R = cv, started from the
      * linearisation about the initial temperature (a constant, near where
      * the volume runs: T stays a pure function of x, in 2-3 iterations).
-     * The iterate whose step is below 1e-12 T is taken with the properties
-     * just evaluated at it. */
+     * After the step below 1e-12 T the properties are evaluated once more at
+     * the final T, unless that step was at rounding level: T and the
+     * properties are then exact to rounding, smooth in x (the FD Jacobian
+     * differences them at 1e-10 of a state). */
     edl_gas_props *pr = &th->pr;
     double T0 = c->T_init;
     c->host->gas_props(c->ctx, T0, th->X, pr);
@@ -48,9 +51,13 @@ edl_status vol_core_thermo(const vol_core *c, const double *x, vol_thermo *th) {
         c->host->gas_props(c->ctx, T, th->X, pr);
         double dT = (pr->h - pr->R * T - u) / (pr->cp - pr->R);
         converged = fabs(dT) <= 1e-12 * T;
-        if (!converged) T -= dT;
+        if (converged && fabs(dT) > 4.0 * DBL_EPSILON * T) {
+            T -= dT;
+            c->host->gas_props(c->ctx, T, th->X, pr);
+        } else if (!converged)
+            T -= dT;
     }
-    if (!converged) return EDL_DISCARD;
+    if (!converged || !(T > T_MIN && T < T_MAX)) return EDL_DISCARD;
     th->m = m;
     th->T = T;
     th->rho = m / c->V;
