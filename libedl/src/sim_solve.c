@@ -50,18 +50,20 @@ static void sun_err(int code, const char *module, const char *fn, char *msg, voi
  * entries are rates of order one per second, and solves A x = b as
  * (D^-1 A D)(D^-1 x) = D^-1 b.  A is scaled in place in setup: CVODE and the
  * fixed-step mode rebuild it before every setup and never read it otherwise. */
-typedef struct { SUNLinearSolver klu; const double *nominal; } scaled_ls;
+typedef struct {
+    SUNLinearSolver klu;
+    const double *nominal;
+    double *scale;            /* nominal[j] / nominal[row] per entry, in pattern order */
+} scaled_ls;
 
 static SUNLinearSolver_Type sls_type(SUNLinearSolver S) { return SUNLINEARSOLVER_DIRECT; }
 static SUNLinearSolver_ID sls_id(SUNLinearSolver S) { return SUNLINEARSOLVER_CUSTOM; }
 static int sls_init(SUNLinearSolver S) { return SUNLinSolInitialize_KLU(((scaled_ls *)S->content)->klu); }
 static int sls_setup(SUNLinearSolver S, SUNMatrix A) {
     scaled_ls *c = S->content;
-    const sunindextype *cp = SUNSparseMatrix_IndexPointers(A), *ri = SUNSparseMatrix_IndexValues(A);
     double *v = SUNSparseMatrix_Data(A);
-    sunindextype n = SUNSparseMatrix_Columns(A);
-    for (sunindextype j = 0; j < n; j++)
-        for (sunindextype k = cp[j]; k < cp[j + 1]; k++) v[k] *= c->nominal[j] / c->nominal[ri[k]];
+    sunindextype nnz = SUNSparseMatrix_IndexPointers(A)[SUNSparseMatrix_Columns(A)];
+    for (sunindextype k = 0; k < nnz; k++) v[k] *= c->scale[k];
     return SUNLinSolSetup_KLU(c->klu, A);
 }
 static int sls_solve(SUNLinearSolver S, SUNMatrix A, N_Vector x, N_Vector b, sunrealtype tol) {
@@ -78,7 +80,7 @@ static sunindextype sls_lastflag(SUNLinearSolver S) { return SUNLinSolLastFlag_K
 static int sls_free(SUNLinearSolver S) {
     if (!S) return 0;
     scaled_ls *c = S->content;
-    if (c) { SUNLinSolFree(c->klu); free(c); }
+    if (c) { SUNLinSolFree(c->klu); free(c->scale); free(c); }
     S->content = NULL;
     SUNLinSolFreeEmpty(S);
     return 0;
@@ -88,9 +90,19 @@ static SUNLinearSolver scaled_klu(edl_sim *s, SUNLinearSolver klu) {
     if (!klu) return NULL;
     SUNLinearSolver S = SUNLinSolNewEmpty(s->sunctx);
     scaled_ls *c = calloc(1, sizeof *c);
-    if (!S || !c) { free(c); if (S) SUNLinSolFreeEmpty(S); SUNLinSolFree(klu); return NULL; }
+    double *scale = malloc((size_t)(s->nnz + 1) * sizeof(double));
+    if (!S || !c || !scale) {
+        free(c); free(scale);
+        if (S) SUNLinSolFreeEmpty(S);
+        SUNLinSolFree(klu);
+        return NULL;
+    }
+    /* the nominals are set when the system is built and never change */
+    for (int j = 0; j < s->n; j++)
+        for (int k = s->colptr[j]; k < s->colptr[j + 1]; k++) scale[k] = s->nominal[j] / s->nominal[s->rowind[k]];
     c->klu = klu;
     c->nominal = s->nominal;
+    c->scale = scale;
     S->content = c;
     S->ops->gettype = sls_type;
     S->ops->getid = sls_id;
