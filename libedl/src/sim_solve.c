@@ -114,15 +114,60 @@ static SUNLinearSolver scaled_klu(edl_sim *s, SUNLinearSolver klu) {
     return S;
 }
 
+/* ---- I - gamma J on a fixed pattern ----------------------------------------------
+ * CVLS rebuilds A = I - gamma J before each setup from the Jacobian it saved
+ * in a clone of A: SUNMatCopy (J to the clone, or back), SUNMatZero (before
+ * the Jacobian callback) and SUNMatScaleAddI.  SUNDIALS' sparse versions
+ * check capacities, copy or clear the index arrays and search each column
+ * for its diagonal.  Here the pattern is the system's sparsity, the same for
+ * the whole run with the diagonal in it, written into A and each clone when
+ * they are made; fill_jac writes the same pattern and KLU only reads it, so
+ * these ops touch the values only. */
+static sunindextype fp_nnz(SUNMatrix A) { return SM_INDEXPTRS_S(A)[SM_COLUMNS_S(A)]; }
+static int fp_zero(SUNMatrix A) {
+    memset(SM_DATA_S(A), 0, (size_t)fp_nnz(A) * sizeof(double));
+    return 0;
+}
+static int fp_copy(SUNMatrix A, SUNMatrix B) {
+    memcpy(SM_DATA_S(B), SM_DATA_S(A), (size_t)fp_nnz(A) * sizeof(double));
+    return 0;
+}
+static int fp_scaleaddi(sunrealtype c, SUNMatrix A) {
+    const sunindextype *cp = SM_INDEXPTRS_S(A), *ri = SM_INDEXVALS_S(A);
+    double *v = SM_DATA_S(A);
+    for (sunindextype j = 0; j < SM_COLUMNS_S(A); j++)
+        for (sunindextype k = cp[j]; k < cp[j + 1]; k++) {
+            v[k] *= c;
+            if (ri[k] == j) v[k] += 1.0;
+        }
+    return 0;
+}
+static SUNMatrix fp_clone(SUNMatrix A);
+/* An n x n CSC matrix with pattern (cp, ri) and these ops */
+static SUNMatrix fp_matrix(SUNContext ctx, sunindextype n, const sunindextype *cp, const sunindextype *ri) {
+    SUNMatrix A = SUNSparseMatrix(n, n, cp[n], CSC_MAT, ctx);
+    if (!A) return NULL;
+    memcpy(SM_INDEXPTRS_S(A), cp, (size_t)(n + 1) * sizeof(sunindextype));
+    memcpy(SM_INDEXVALS_S(A), ri, (size_t)cp[n] * sizeof(sunindextype));
+    A->ops->clone = fp_clone;
+    A->ops->zero = fp_zero;
+    A->ops->copy = fp_copy;
+    A->ops->scaleaddi = fp_scaleaddi;
+    return A;
+}
+static SUNMatrix fp_clone(SUNMatrix A) {
+    return fp_matrix(A->sunctx, SM_COLUMNS_S(A), SM_INDEXPTRS_S(A), SM_INDEXVALS_S(A));
+}
+
 static int ensure_linear(edl_sim *s) {
     if (s->A) return 0;
     if (!s->sunctx && SUNContext_Create(NULL, &s->sunctx)) return -1;
     s->yv = N_VNew_Serial(s->n, s->sunctx);
-    s->A = SUNSparseMatrix(s->n, s->n, s->nnz, CSC_MAT, s->sunctx);
     s->sun_colptr = malloc((size_t)(s->n + 1) * sizeof(sunindextype));
     s->sun_rowind = malloc((size_t)(s->nnz + 1) * sizeof(sunindextype));
     for (int j = 0; j <= s->n; j++) s->sun_colptr[j] = s->colptr[j];
     for (int k = 0; k < s->nnz; k++) s->sun_rowind[k] = s->rowind[k];
+    s->A = fp_matrix(s->sunctx, s->n, s->sun_colptr, s->sun_rowind);
     SUNLinearSolver klu = SUNLinSol_KLU(s->yv, s->A, s->sunctx);
     /* AMD on A + A^T, not SUNDIALS' default COLAMD: the pattern is
      * structurally symmetric (a component's states read each other), and
