@@ -21,11 +21,9 @@ static int cv_rhs(sunrealtype t, N_Vector y, N_Vector yd, void *user) {
     return edl__rhs(user, t, N_VGetArrayPointer(y), N_VGetArrayPointer(yd));
 }
 
-/* Fill a SUNSparseMatrix with the coloured FD Jacobian.  The pattern is
- * rewritten each time (SUNMatZero clears the index arrays). */
+/* The coloured FD Jacobian into J's values (J has the system's pattern,
+ * fp_matrix below). */
 static int fill_jac(edl_sim *s, double t, const double *x, const double *f0, SUNMatrix J) {
-    memcpy(SUNSparseMatrix_IndexPointers(J), s->sun_colptr, (size_t)(s->n + 1) * sizeof(sunindextype));
-    memcpy(SUNSparseMatrix_IndexValues(J), s->sun_rowind, (size_t)s->nnz * sizeof(sunindextype));
     return edl__jac_fd(s, t, x, f0, SUNSparseMatrix_Data(J));
 }
 
@@ -117,12 +115,13 @@ static SUNLinearSolver scaled_klu(edl_sim *s, SUNLinearSolver klu) {
 /* ---- I - gamma J on a fixed pattern ----------------------------------------------
  * CVLS rebuilds A = I - gamma J before each setup from the Jacobian it saved
  * in a clone of A: SUNMatCopy (J to the clone, or back), SUNMatZero (before
- * the Jacobian callback) and SUNMatScaleAddI.  SUNDIALS' sparse versions
- * check capacities, copy or clear the index arrays and search each column
- * for its diagonal.  Here the pattern is the system's sparsity, the same for
- * the whole run with the diagonal in it, written into A and each clone when
- * they are made; fill_jac writes the same pattern and KLU only reads it, so
- * these ops touch the values only. */
+ * the Jacobian callback) and SUNMatScaleAddI; KINLS calls SUNMatZero.
+ * SUNDIALS' sparse versions check capacities, copy or clear the index arrays
+ * and search each column for its diagonal.  Here the pattern is the system's
+ * sparsity, the same for the whole run, with the diagonal in it (a
+ * component's own block is full, sim_build.c); it is written into the matrix
+ * and each clone when they are made and KLU only reads it, so these ops
+ * touch the values only. */
 static sunindextype fp_nnz(SUNMatrix A) { return SM_INDEXPTRS_S(A)[SM_COLUMNS_S(A)]; }
 static int fp_zero(SUNMatrix A) {
     memset(SM_DATA_S(A), 0, (size_t)fp_nnz(A) * sizeof(double));
@@ -346,14 +345,11 @@ static int check_rows_upto(edl_sim *s, double t) {
 static int fixed_step(edl_sim *s, double h) {
     const double g = 1.0 + 1.0 / sqrt(2.0);
     int n = s->n;
-    double *x = s->x, *f0 = s->xdot, *vals = SUNSparseMatrix_Data(s->A);
+    double *x = s->x, *f0 = s->xdot;
     int st = edl__rhs(s, s->t, x, f0);
     if (st) return -1;
     if (fill_jac(s, s->t, x, f0, s->A)) return -1;
-    /* M = I - g h J, in place on the pattern (diagonal always present) */
-    for (int j = 0; j < n; j++)
-        for (int k = s->colptr[j]; k < s->colptr[j + 1]; k++)
-            vals[k] = (s->rowind[k] == j ? 1.0 : 0.0) - g * h * vals[k];
+    SUNMatScaleAddI(-(g * h), s->A); /* M = I - g h J */
     if (SUNLinSolSetup(s->LS, s->A)) return -1;
     s->st.lin_setups++;
     s->st.klu_factorizations++;
@@ -628,7 +624,7 @@ static double scaled_residual(edl_sim *s, const double *x, int *worst) {
 static int ensure_kin_linear(edl_sim *s) {
     if (ensure_linear(s)) return -1;
     if (!s->A_kin) {
-        s->A_kin = SUNSparseMatrix(s->n, s->n, s->nnz, CSC_MAT, s->sunctx);
+        s->A_kin = fp_matrix(s->sunctx, s->n, s->sun_colptr, s->sun_rowind);
         s->LS_kin = SUNLinSol_KLU(s->yv, s->A_kin, s->sunctx);
         return s->LS_kin ? 0 : -1;
     }
