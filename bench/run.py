@@ -8,7 +8,8 @@ of it to BUILD/bench/results.json.
 
 Cases
   <engine>_cvode_default   CVODE BDF + KLU at the library default rtol = atol = 1e-6
-  <engine>_cvode_fast      the loosest tolerance that keeps the error below 1 %
+  <engine>_cvode_fast      rtol = atol = 1e-4 with the max error norm (every state within its
+                           own tolerance; edl-run --error-norm max): the fast setting
   <engine>_fixed_1ms       the fixed-step ROS2 mode, H = 1 ms (twice: bit-identity)
   <engine>_reference       rtol = atol = 1e-8, run once (cached while its inputs are unchanged): the reference
   scaling_<family>_N       generated networks of N branches (see scaling_model)
@@ -36,6 +37,11 @@ import time
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
+# The fast setting of every engine: CVODE at rtol = atol = 1e-4, each state held to its
+# own tolerance (the max error norm; the RMS norm lets one state exceed it by sqrt(n)).
+FAST = ["--rtol", "1e-4", "--atol", "1e-4", "--error-norm", "max"]
+
+
 def engines():
     """The engines and cycles measured.
     truck13l_whtc:   truck13l with its EECU over its WHTC (torque demand) once
@@ -51,17 +57,17 @@ def engines():
     eecu, whtc = d("engines", "truck13l", "truck13l_eecu.yaml"), d("cycles", "whtc_truck13l.csv")
     openloop = d("engines", "truck13l", "truck13l.yaml")
     if os.path.exists(eecu) and os.path.exists(whtc):
-        out.append(dict(name="truck13l_whtc", model=eecu, cycle=whtc, fast_tol=1e-5, fixed_window=60.0,
+        out.append(dict(name="truck13l_whtc", model=eecu, cycle=whtc, fast=FAST, fixed_window=60.0,
                         fixed_warm=30.0))
         if os.path.exists(openloop):
             out.append(dict(name="truck13l_openloop", model=openloop, cycle=d("cycles", "whtc_we2011.csv"),
-                            fast_tol=1e-5, fixed_window=60.0, fixed_warm=30.0, only="fixed"))
+                            fast=FAST, fixed_window=60.0, fixed_warm=30.0, only="fixed"))
     elif os.path.exists(openloop):
-        out.append(dict(name="truck13l_whtc", model=openloop, cycle=d("cycles", "whtc_we2011.csv"), fast_tol=1e-5,
+        out.append(dict(name="truck13l_whtc", model=openloop, cycle=d("cycles", "whtc_we2011.csv"), fast=FAST,
                         fixed_window=60.0, fixed_warm=30.0,
                         note="open-loop truck13l.yaml over whtc_we2011.csv (whtc_truck13l.csv not there yet)"))
     out.append(dict(name="we2011_steps", model=d("engines", "we2011", "we2011.yaml"),
-                    cycle=d("cycles", "we2011_steps.csv"), fast_tol=1e-5, fixed_window=None, fixed_warm=None))
+                    cycle=d("cycles", "we2011_steps.csv"), fast=FAST, fixed_window=None, fixed_warm=None))
     return out
 
 
@@ -455,7 +461,7 @@ def main():
         cases = []
         if "engines" in only and e.get("only") != "fixed":
             cases.append((e["name"] + "_cvode_default", ["--rtol", "1e-6", "--atol", "1e-6"], reps))
-            cases.append((e["name"] + "_cvode_fast", ["--rtol", "%g" % e["fast_tol"], "--atol", "%g" % e["fast_tol"]], reps))
+            cases.append((e["name"] + "_cvode_fast", e["fast"], reps))
         if "fixed" in only:
             # 3 repetitions in one process (per-step minimum: the step's own cost),
             # a second process for the bit-for-bit comparison of two runs
@@ -470,8 +476,7 @@ def main():
         if "engines" in only and e.get("only") != "fixed":
             lcp = linear_cp_variant(e["model"], work)
             if lcp:
-                cases.append((e["name"] + "_cvode_fast_linear_cp",
-                              ["--rtol", "%g" % e["fast_tol"], "--atol", "%g" % e["fast_tol"]], reps, lcp))
+                cases.append((e["name"] + "_cvode_fast_linear_cp", e["fast"], reps, lcp))
         for case in cases:
             name, opts, k = case[:3]
             model = case[3] if len(case) > 3 else e["model"]

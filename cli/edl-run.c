@@ -1,7 +1,7 @@
 /* edl-run — simulate a model over a cycle CSV (contract in DESIGN.md):
  *   edl-run MODEL --cycle IN.csv --out OUT.csv [--dt-out S] [--rtol R]
  *           [--atol A] [--fixed-step H] [--max-step H] [--t-end T]
- *           [--init FILE | --init-given] [--stats-json FILE] [--quiet]
+ *           [--init FILE | --init-given] [--error-norm rms|max] [--stats-json FILE] [--quiet]
  * Exit: 0 ok; 1 bad input (model, cycle, options); 2 usage; 3 no steady
  * state; 4 solver failure (results so far kept); 130 interrupted. */
 #include <jansson.h>
@@ -62,7 +62,7 @@ static void usage(void) {
     fprintf(stderr,
             "usage: edl-run MODEL --cycle IN.csv --out OUT.csv [--dt-out S] [--rtol R] [--atol A]\n"
             "               [--fixed-step H] [--max-step H] [--t-end T] [--init FILE | --init-given]\n"
-            "               [--stats-json FILE] [--quiet]\n");
+            "               [--error-norm rms|max] [--stats-json FILE] [--quiet]\n");
 }
 
 int main(int argc, char **argv) {
@@ -87,6 +87,12 @@ int main(int argc, char **argv) {
         else if (!strcmp(a, "--fixed-step")) NEXT_D(o.fixed_step);
         else if (!strcmp(a, "--max-step")) NEXT_D(o.max_step);
         else if (!strcmp(a, "--t-end")) NEXT_D(t_end);
+        else if (!strcmp(a, "--error-norm") && has) {
+            const char *v = argv[++i];
+            if (!strcmp(v, "rms")) o.error_norm = EDL_NORM_RMS;
+            else if (!strcmp(v, "max")) o.error_norm = EDL_NORM_MAX;
+            else { tool_fail("edl-run", "--error-norm: expected 'rms' or 'max', got '%s'", v); return 2; }
+        }
         else if (!strcmp(a, "--quiet")) quiet = 1;
         else if (!strcmp(a, "-h") || !strcmp(a, "--help")) { usage(); return 0; }
         else if (a[0] != '-' && !model_path) model_path = a;

@@ -158,10 +158,24 @@ static SUNMatrix fp_clone(SUNMatrix A) {
     return fp_matrix(A->sunctx, SM_COLUMNS_S(A), SM_INDEXPTRS_S(A), SM_INDEXVALS_S(A));
 }
 
+/* N_VWrmsNorm replaced for EDL_NORM_MAX: max_i |x_i w_i|.  CVODE's clones
+ * of yv inherit it. */
+static sunrealtype wmax_norm(N_Vector x, N_Vector w) {
+    const double *xv = N_VGetArrayPointer(x), *wv = N_VGetArrayPointer(w);
+    sunindextype n = N_VGetLength(x);
+    double m = 0.0;
+    for (sunindextype i = 0; i < n; i++) {
+        double v = fabs(xv[i] * wv[i]);
+        if (v > m) m = v;
+    }
+    return m;
+}
+
 static int ensure_linear(edl_sim *s) {
     if (s->A) return 0;
     if (!s->sunctx && SUNContext_Create(NULL, &s->sunctx)) return -1;
     s->yv = N_VNew_Serial(s->n, s->sunctx);
+    if (s->yv && s->o.error_norm == EDL_NORM_MAX) s->yv->ops->nvwrmsnorm = wmax_norm;
     s->sun_colptr = malloc((size_t)(s->n + 1) * sizeof(sunindextype));
     s->sun_rowind = malloc((size_t)(s->nnz + 1) * sizeof(sunindextype));
     for (int j = 0; j <= s->n; j++) s->sun_colptr[j] = s->colptr[j];

@@ -244,7 +244,7 @@ class Model:
 
     # simulation
     def simulate(self, **options):
-        """A new Simulation of this model (options: rtol, atol, fixed_step, max_step, init)."""
+        """A new Simulation of this model (options: rtol, atol, fixed_step, max_step, init, error_norm)."""
         return Simulation(self, **options)
 
     def run(self, cycle, dt_out=0.1, t_end=None, timeout=None, **options):
@@ -289,6 +289,7 @@ def _cycle_text(cycle):
 
 # ---- simulations ------------------------------------------------------------------------------
 _INIT = {"steady": _lib.EDL_INIT_STEADY, "given": _lib.EDL_INIT_GIVEN}
+_NORM = {"rms": _lib.EDL_NORM_RMS, "max": _lib.EDL_NORM_MAX}
 
 
 class Simulation:
@@ -300,7 +301,8 @@ class Simulation:
     Not thread-safe: use one simulation from one thread at a time.
     """
 
-    def __init__(self, model, *, rtol=None, atol=None, fixed_step=None, max_step=None, init="steady"):
+    def __init__(self, model, *, rtol=None, atol=None, fixed_step=None, max_step=None, init="steady",
+                 error_norm="rms"):
         if isinstance(model, (str, os.PathLike)):
             model = Model(model)
         self.model = model
@@ -317,8 +319,11 @@ class Simulation:
         if init not in _INIT:
             raise ValueError(f"init must be one of {sorted(_INIT)}, not {init!r}")
         o.init = _INIT[init]
+        if error_norm not in _NORM:
+            raise ValueError(f"error_norm must be one of {sorted(_NORM)}, not {error_norm!r}")
+        o.error_norm = _NORM[error_norm]
         self.options = {"rtol": o.rtol, "atol": o.atol, "fixed_step": o.fixed_step,
-                        "max_step": o.max_step, "init": init}
+                        "max_step": o.max_step, "init": init, "error_norm": error_norm}
         self._opts = o
         with capture_errors() as errs:
             self._h = lib.edl_sim_create(model._h, byref(o), _lib.LOGP)

@@ -31,12 +31,21 @@ typedef enum {
     EDL_INIT_GIVEN = 1   /* states from the components / model file / edl_sim_set_state */
 } edl_init_mode;
 
+/* How CVODE weighs the states' local errors (and Newton corrections) against
+ * their tolerances rtol |x_i| + atol nominal_i. */
+typedef enum {
+    EDL_NORM_RMS = 0, /* CVODE's weighted root-mean-square: one state may exceed
+                         its tolerance by up to sqrt(n) while the rest are quiet */
+    EDL_NORM_MAX = 1  /* weighted maximum: every state within its own tolerance */
+} edl_error_norm;
+
 typedef struct {
     double rtol;        /* relative tolerance (default 1e-6) */
     double atol;        /* absolute tolerance as a fraction of each state's nominal (default 1e-6) */
     double fixed_step;  /* > 0: fixed-step mode with this step [s] */
     double max_step;    /* > 0: upper bound on the variable step [s] */
     edl_init_mode init; /* default EDL_INIT_STEADY */
+    edl_error_norm error_norm; /* variable step only; default EDL_NORM_RMS */
 } edl_sim_options;
 
 void edl_sim_options_default(edl_sim_options *o);
