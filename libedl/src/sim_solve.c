@@ -237,6 +237,13 @@ static int start_cvode(edl_sim *s) {
      * 9.7 -> 8.3 s, error vs rtol 1e-8 0.88 -> 0.38 %; rtol 1e-5: 111 k -> 69 k
      * steps, 7.5 -> 6.2 s, 1.95 -> 1.41 %. */
     CVodeSetNonlinConvCoef(s->cvode, 0.03);
+    /* Up to 5 Newton iterations a step (CVODE's default 3): under that
+     * strict coefficient a third iteration that has not yet converged is
+     * usually converging, and a failure costs a new 58-colour Jacobian.
+     * truck13l EECU, WHTC, rtol 1e-4 max norm: Jacobians 6.1 k -> 4.2 k,
+     * wall 3.46 -> 3.20 s (two runs each), error 0.88 -> 0.92 %; rtol 1e-6
+     * and we2011 unchanged. */
+    CVodeSetMaxNonlinIters(s->cvode, 5);
     if (s->o.max_step > 0) CVodeSetMaxStep(s->cvode, s->o.max_step);
     return 0;
 }
