@@ -64,12 +64,8 @@ static edl_status eval_outputs(void *self, const edl_eval *ev) {
 static edl_status derivatives(void *self, const edl_eval *ev) {
     volume_t *v = self;
     double Q = 0.0;
-    if (ev->ports[1].connected && v->hA > 0.0) {
-        vol_thermo th;
-        edl_status st = vol_core_thermo(&v->c, ev->x, &th);
-        if (st != EDL_OK) return st;
-        Q = heat_in(v, ev, th.T);
-    }
+    if (ev->ports[1].connected && v->hA > 0.0)
+        Q = heat_in(v, ev, ((const edl_gas_state *)ev->ports[0].state)->T); /* as outputs() wrote it */
     vol_core_balance(ev->ports[0].flow, Q, ev->xdot);
     return EDL_OK;
 }

@@ -65,6 +65,19 @@ edl_status vol_core_thermo(const vol_core *c, const double *x, vol_thermo *th) {
     return EDL_OK;
 }
 
+void vol_core_thermo_of_node(const double *x, const edl_gas_state *s, vol_thermo *th) {
+    double m = 0.0;
+    for (int i = 0; i < EDL_NSPECIES; i++) m += x[i];
+    th->m = m;
+    th->T = s->T;
+    th->p = s->p;
+    th->rho = s->rho;
+    memcpy(th->X, s->X, sizeof th->X);
+    th->pr.h = s->h;
+    th->pr.cp = s->cp;
+    th->pr.R = s->R;
+}
+
 void vol_core_node(const vol_thermo *th, edl_gas_state *s) {
     s->p = th->p;
     s->T = th->T;

@@ -65,6 +65,9 @@ edl_status vol_core_setup(vol_core *c, const edl_host_t *host, void *ctx, const 
 edl_status vol_core_thermo(const vol_core *c, const double *x, vol_thermo *th);
 /* Write the gas NODE potential. */
 void vol_core_node(const vol_thermo *th, edl_gas_state *s);
+/* The thermodynamic state back from the node state outputs() wrote at this x
+ * (the host keeps it for derivatives(): no second T(u) Newton there). */
+void vol_core_thermo_of_node(const double *x, const edl_gas_state *s, vol_thermo *th);
 /* Write the VOL_OUTPUTS. */
 void vol_core_outputs(const vol_thermo *th, double *y);
 /* m_i and U derivatives from the summed flow into the node and a heat

@@ -128,8 +128,7 @@ static edl_status derivatives(void *self, const edl_eval *ev) {
         return EDL_OK;
     }
     vol_thermo th;
-    edl_status st = vol_core_thermo(&v->c, ev->x, &th);
-    if (st != EDL_OK) return st;
+    vol_core_thermo_of_node(ev->x, ev->ports[0].state, &th);
     edl_gas_flow m, sum;
     map_flow(v, ev->ports[1].flow, &th, &m);
     sum.W = f->W + m.W;

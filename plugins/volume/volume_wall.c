@@ -78,10 +78,8 @@ static edl_status eval_outputs(void *self, const edl_eval *ev) {
 
 static edl_status derivatives(void *self, const edl_eval *ev) {
     volume_wall_t *v = self;
-    vol_thermo th;
-    edl_status st = vol_core_thermo(&v->c, ev->x, &th);
-    if (st != EDL_OK) return st;
-    double Q_gw = v->hA_gw * (ev->x[IX_TW] - th.T);
+    double T = ((const edl_gas_state *)ev->ports[0].state)->T; /* as outputs() wrote it */
+    double Q_gw = v->hA_gw * (ev->x[IX_TW] - T);
     vol_core_balance(ev->ports[0].flow, Q_gw, ev->xdot);
     double Q_wall = ev->ports[1].connected ? ((const edl_heat_flow *)ev->ports[1].flow)->Q : 0.0;
     ev->xdot[IX_TW] = (Q_wall - Q_gw) / v->C_w;

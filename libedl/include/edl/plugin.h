@@ -102,8 +102,10 @@ typedef struct { double Q; } edl_heat_flow;      /* W, into the component */
 
 /* What a component sees of one port during an evaluation.  For a NODE port
  * the component writes *state in outputs() and reads *flow (summed by the
- * host) in derivatives().  For a FLOW port it reads *state and writes *flow
- * in outputs().  Pointers are owned by the host, valid only in the call. */
+ * host) in derivatives(); there *state still holds what its outputs() wrote
+ * at the same (t, x) (a volume need not solve for its temperature twice).
+ * For a FLOW port it reads *state and writes *flow in outputs().  Pointers
+ * are owned by the host, valid only in the call. */
 typedef struct {
     void *state; /* edl_gas_state / edl_shaft_state / edl_heat_state */
     void *flow;  /* edl_gas_flow  / edl_shaft_flow  / edl_heat_flow  */
