@@ -12,6 +12,41 @@
 static json_t *num(double v) { return isfinite(v) ? json_real(v) : json_null(); }
 static json_t *str(const char *s) { return s ? json_string(s) : json_null(); }
 
+/* The symbols of a mask's set bits ("*" for EDL_DEP_ALL). */
+static json_t *mask_json(uint64_t mask, uint32_t n, const char *(*sym)(const edl_component_desc *, uint32_t),
+                         const edl_component_desc *d) {
+    json_t *a = json_array();
+    if (mask == EDL_DEP_ALL && n) json_array_append_new(a, json_string("*"));
+    else
+        for (uint32_t k = 0; k < n && k < 64; k++)
+            if ((mask >> k) & 1u) json_array_append_new(a, json_string(sym(d, k)));
+    return a;
+}
+static const char *port_sym(const edl_component_desc *d, uint32_t k) { return d->ports[k].symbol; }
+static const char *input_sym(const edl_component_desc *d, uint32_t k) { return d->inputs[k].symbol; }
+static const char *state_sym(const edl_component_desc *d, uint32_t k) { return d->states[k].symbol; }
+static const char *output_sym(const edl_component_desc *d, uint32_t k) { return d->outputs[k].symbol; }
+
+/* org.edl.dependencies/1 when the component offers it: what each result reads. */
+static json_t *dependencies_json(const edl_component_desc *d) {
+    const edl_dependencies *x = d->get_extension ? d->get_extension(EDL_EXT_DEPENDENCIES) : NULL;
+    if (!x) return NULL;
+    static const char *kinds[] = {"port", "output", "derivative"};
+    json_t *a = json_array();
+    for (uint32_t i = 0; i < x->count; i++) {
+        const edl_dependency *e = &x->deps[i];
+        uint32_t lim = e->kind == EDL_RESULT_PORT ? d->nports : e->kind == EDL_RESULT_OUTPUT ? d->noutputs : d->nstates;
+        if ((unsigned)e->kind > EDL_RESULT_DERIVATIVE || e->index >= lim) continue;
+        const char *name = e->kind == EDL_RESULT_PORT ? port_sym(d, e->index)
+                         : e->kind == EDL_RESULT_OUTPUT ? output_sym(d, e->index) : state_sym(d, e->index);
+        json_array_append_new(a, json_pack("{s:s, s:s, s:o, s:o, s:o}", "kind", kinds[e->kind], "result", name,
+                                           "ports", mask_json(e->ports, d->nports, port_sym, d),
+                                           "inputs", mask_json(e->inputs, d->ninputs, input_sym, d),
+                                           "states", mask_json(e->states, d->nstates, state_sym, d)));
+    }
+    return a;
+}
+
 static json_t *desc_json(const edl_component_desc *d, const char *source) {
     static const char *kinds[] = {"gas", "shaft", "heat"}, *roles[] = {"node", "flow"};
     json_t *o = json_object();
@@ -61,6 +96,8 @@ static json_t *desc_json(const edl_component_desc *d, const char *source) {
         }
         json_object_set_new(o, io ? "outputs" : "inputs", a);
     }
+    json_t *deps = dependencies_json(d);
+    if (deps) json_object_set_new(o, "dependencies", deps);
     return o;
 }
 

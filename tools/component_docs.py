@@ -49,6 +49,15 @@ def page(d):
             mid = f"{fmt(s.get(extra))} | " if extra else ""
             out.append(f"| `{s['symbol']}` | {s['unit']} | {mid}{s['description'] or ''} |")
         out.append("")
+    if d.get("dependencies"):
+        names = lambda xs: ", ".join(f"`{x}`" for x in xs) if xs else "—"
+        out += ["## Dependencies", "",
+                "What each result is computed from (`org.edl.dependencies/1`; results not listed read "
+                "every port, input and state; `*`: all of them).", "",
+                "| result | ports | inputs | own states |", "|---|---|---|---|"]
+        out += [f"| {e['kind']} `{e['result']}` | {names(e['ports'])} | {names(e['inputs'])} | {names(e['states'])} |"
+                for e in d["dependencies"]]
+        out.append("")
     return "\n".join(out).replace(" \n", "\n")
 
 
