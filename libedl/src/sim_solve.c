@@ -46,12 +46,15 @@ static void sun_err(int code, const char *module, const char *fn, char *msg, voi
  * and the pivots are chosen on badly scaled columns.  This wrapper hands
  * KLU  D^-1 A D  (D = diag(nominal)): the Jacobian in nominal units, whose
  * entries are rates of order one per second, and solves A x = b as
- * (D^-1 A D)(D^-1 x) = D^-1 b.  A is scaled in place in setup: CVODE and the
- * fixed-step mode rebuild it before every setup and never read it otherwise. */
+ * (D^-1 A D)(D^-1 x) = D^-1 b.  For CVODE and the fixed-step mode A is
+ * scaled in place in setup (they rebuild it before every setup and never
+ * read it otherwise); KINSOL reads its J again (the line search's J p), so
+ * its wrapper factorises a scaled copy (own). */
 typedef struct {
     SUNLinearSolver klu;
     const double *nominal;
     double *scale;            /* nominal[j] / nominal[row] per entry, in pattern order */
+    SUNMatrix own;            /* NULL: scale A in place */
 } scaled_ls;
 
 static SUNLinearSolver_Type sls_type(SUNLinearSolver S) { return SUNLINEARSOLVER_DIRECT; }
@@ -59,10 +62,10 @@ static SUNLinearSolver_ID sls_id(SUNLinearSolver S) { return SUNLINEARSOLVER_CUS
 static int sls_init(SUNLinearSolver S) { return SUNLinSolInitialize_KLU(((scaled_ls *)S->content)->klu); }
 static int sls_setup(SUNLinearSolver S, SUNMatrix A) {
     scaled_ls *c = S->content;
-    double *v = SUNSparseMatrix_Data(A);
+    double *v = SUNSparseMatrix_Data(A), *w = c->own ? SUNSparseMatrix_Data(c->own) : v;
     sunindextype nnz = SUNSparseMatrix_IndexPointers(A)[SUNSparseMatrix_Columns(A)];
-    for (sunindextype k = 0; k < nnz; k++) v[k] *= c->scale[k];
-    return SUNLinSolSetup_KLU(c->klu, A);
+    for (sunindextype k = 0; k < nnz; k++) w[k] = v[k] * c->scale[k];
+    return SUNLinSolSetup_KLU(c->klu, c->own ? c->own : A);
 }
 static int sls_solve(SUNLinearSolver S, SUNMatrix A, N_Vector x, N_Vector b, sunrealtype tol) {
     scaled_ls *c = S->content;
@@ -70,7 +73,7 @@ static int sls_solve(SUNLinearSolver S, SUNMatrix A, N_Vector x, N_Vector b, sun
     double *xv = N_VGetArrayPointer(x);
     const double *bv = N_VGetArrayPointer(b);
     for (sunindextype i = 0; i < n; i++) xv[i] = bv[i] / c->nominal[i];
-    int rc = SUNLinSolSolve_KLU(c->klu, A, x, x, tol);
+    int rc = SUNLinSolSolve_KLU(c->klu, c->own ? c->own : A, x, x, tol);
     for (sunindextype i = 0; i < n; i++) xv[i] *= c->nominal[i];
     return rc;
 }
@@ -78,14 +81,19 @@ static sunindextype sls_lastflag(SUNLinearSolver S) { return SUNLinSolLastFlag_K
 static int sls_free(SUNLinearSolver S) {
     if (!S) return 0;
     scaled_ls *c = S->content;
-    if (c) { SUNLinSolFree(c->klu); free(c->scale); free(c); }
+    if (c) {
+        SUNLinSolFree(c->klu);
+        if (c->own) SUNMatDestroy(c->own);
+        free(c->scale);
+        free(c);
+    }
     S->content = NULL;
     SUNLinSolFreeEmpty(S);
     return 0;
 }
 
-static SUNLinearSolver scaled_klu(edl_sim *s, SUNLinearSolver klu) {
-    if (!klu) return NULL;
+static SUNLinearSolver scaled_klu(edl_sim *s, SUNLinearSolver klu, SUNMatrix own) {
+    if (!klu) { if (own) SUNMatDestroy(own); return NULL; }
     SUNLinearSolver S = SUNLinSolNewEmpty(s->sunctx);
     scaled_ls *c = calloc(1, sizeof *c);
     double *scale = malloc((size_t)(s->nnz + 1) * sizeof(double));
@@ -93,12 +101,14 @@ static SUNLinearSolver scaled_klu(edl_sim *s, SUNLinearSolver klu) {
         free(c); free(scale);
         if (S) SUNLinSolFreeEmpty(S);
         SUNLinSolFree(klu);
+        if (own) SUNMatDestroy(own);
         return NULL;
     }
     /* the nominals are set when the system is built and never change */
     for (int j = 0; j < s->n; j++)
         for (int k = s->colptr[j]; k < s->colptr[j + 1]; k++) scale[k] = s->nominal[j] / s->nominal[s->rowind[k]];
     c->klu = klu;
+    c->own = own;
     c->nominal = s->nominal;
     c->scale = scale;
     S->content = c;
@@ -187,7 +197,7 @@ static int ensure_linear(edl_sim *s) {
      * AMD gives the sparser factors (truck13l: L+U 3384 entries against
      * 3978, 65 k flops against 90 k a factorisation) */
     if (klu) SUNLinSol_KLUSetOrdering(klu, 0);
-    s->LS = scaled_klu(s, klu);
+    s->LS = scaled_klu(s, klu, NULL);
     return s->LS ? 0 : -1;
 }
 
@@ -641,15 +651,23 @@ static double scaled_residual(edl_sim *s, const double *x, int *worst) {
 /* KINSOL gets its own KLU object: klu_refactor reuses the pivot order of
  * the previous factorisation, and one made for CVODE's I - gamma J is a
  * poor (inaccurate) order for J itself.  Each solve starts with a fresh
- * numeric factorisation. */
+ * numeric factorisation.  It factorises the nominal-scaled copy of J (see
+ * scaled_ls): on J itself KLU's cheap condition estimate failed on nearly
+ * every setup, each then a condest and a full factorisation. */
 static int ensure_kin_linear(edl_sim *s) {
     if (ensure_linear(s)) return -1;
     if (!s->A_kin) {
         s->A_kin = fp_matrix(s->sunctx, s->n, s->sun_colptr, s->sun_rowind);
-        s->LS_kin = SUNLinSol_KLU(s->yv, s->A_kin, s->sunctx);
+        SUNMatrix own = fp_matrix(s->sunctx, s->n, s->sun_colptr, s->sun_rowind);
+        if (!s->A_kin || !own) {
+            if (own) SUNMatDestroy(own);
+            return -1;
+        }
+        s->LS_kin = scaled_klu(s, SUNLinSol_KLU(s->yv, own, s->sunctx), own);
         return s->LS_kin ? 0 : -1;
     }
-    return SUNLinSol_KLUReInit(s->LS_kin, s->A_kin, s->nnz, SUNKLU_REINIT_PARTIAL);
+    scaled_ls *c = s->LS_kin->content;
+    return SUNLinSol_KLUReInit(c->klu, c->own, s->nnz, SUNKLU_REINIT_PARTIAL);
 }
 
 /* One KINSOL solve from x with the given globalisation; returns the scaled
