@@ -165,6 +165,22 @@ def test_parameters_get_set_range_and_write_back(blowdown, tmp_path):
     assert m.component_descriptor("o")["id"] == "edl.orifice"
 
 
+def test_held_input_survives_save_and_error_norm_option(tmp_path):
+    """interpolation: hold is written back by save(); the integral of the held column
+    1, 3, 3 over 2 s is 4 (rectangles; linear interpolation would give 5)."""
+    p = tmp_path / "hold.yaml"
+    p.write_text("components:\n  a: {plugin: edl.signal.integrator}\n"
+                 "inputs:\n  u: {to: a.u, interpolation: hold}\noutputs:\n  y: a.y_out\n")
+    m = edl.Model(p)
+    m.save(tmp_path / "written.yaml")
+    cyc = pd.DataFrame({"time": [0.0, 1.0, 2.0], "u": [1.0, 3.0, 3.0]})
+    for mm in (m, edl.Model(tmp_path / "written.yaml")):
+        df = mm.run(cyc, dt_out=0.5, init="given", rtol=1e-10, atol=1e-10, error_norm="max")
+        assert df["y"].iloc[-1] == pytest.approx(4.0, rel=1e-9)
+    with pytest.raises(ValueError, match="error_norm"):
+        m.simulate(error_norm="l2")
+
+
 # ---- runs ---------------------------------------------------------------------------------------------------
 def test_run_gives_what_edl_run_gives(blowdown, tmp_path):
     cyc = pd.DataFrame({"time": [0.0, 1.0, 3.0], "u_area": [0.2, 1.0, 1.0]})
