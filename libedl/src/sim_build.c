@@ -11,7 +11,6 @@
 
 /* ---- bitsets (sets of states) ---------------------------------------------- */
 static void bs_set(uint64_t *s, int j) { s[j >> 6] |= 1ull << (j & 63); }
-static int bs_has(const uint64_t *s, int j) { return (int)((s[j >> 6] >> (j & 63)) & 1); }
 static int bs_or(uint64_t *d, const uint64_t *s, int w) {
     int ch = 0;
     for (int i = 0; i < w; i++) { uint64_t v = d[i] | s[i]; ch |= v != d[i]; d[i] = v; }
@@ -241,17 +240,27 @@ static int build_pattern(edl_sim *s, uint64_t **sout, uint64_t **dep) {
             bs_or(De + (size_t)c * w, row, w);
         }
     }
-    /* CSC: column j holds the rows whose set has bit j, in ascending order */
+    /* CSC: column j holds the rows whose set has bit j, in ascending order
+     * (two passes over the set words: count, then fill) */
     s->colptr = calloc(n + 1, sizeof(int));
-    for (int i = 0; i < n; i++)
-        for (int j = 0; j < n; j++) if (bs_has(R + (size_t)i * w, j)) s->colptr[j + 1]++;
-    for (int j = 0; j < n; j++) s->colptr[j + 1] += s->colptr[j];
-    s->nnz = s->colptr[n];
-    s->rowind = malloc((s->nnz + 1) * sizeof(int));
     int *fill = malloc((n + 1) * sizeof(int));
-    memcpy(fill, s->colptr, (n + 1) * sizeof(int));
-    for (int i = 0; i < n; i++)
-        for (int j = 0; j < n; j++) if (bs_has(R + (size_t)i * w, j)) s->rowind[fill[j]++] = i;
+    for (int pass = 0; pass < 2; pass++) {
+        if (pass) {
+            for (int j = 0; j < n; j++) s->colptr[j + 1] += s->colptr[j];
+            s->nnz = s->colptr[n];
+            s->rowind = malloc((s->nnz + 1) * sizeof(int));
+            memcpy(fill, s->colptr, (n + 1) * sizeof(int));
+        }
+        for (int i = 0; i < n; i++)
+            for (int k = 0; k < w; k++)
+                for (uint64_t b = R[(size_t)i * w + k]; b; b &= b - 1) {
+                    int j = 64 * k, bit = 0;
+                    while (!((b >> bit) & 1u)) bit++;
+                    j += bit;
+                    if (pass) s->rowind[fill[j]++] = i;
+                    else s->colptr[j + 1]++;
+                }
+    }
     free(fill); free(vbase); free(ibase); free(dv); free(flow_src); free(node_of); free(in_src);
     free(V); free(R); free(sp); free(sv);
     *sout = So;
