@@ -152,8 +152,9 @@ static edl_status outputs(void *self, const edl_eval *ev) {
         double q_in = W_f * q_HV * (1.0 - x_r) / W_eo;
         double x_p = 1.0 + q_in * x_cv / (c_va * T_1 * rc_g);
         double x_v = 1.0 + q_in * (1.0 - x_cv) / (c_pa * (q_in * x_cv / c_va + T_1 * rc_g));
-        x_r = we_clamp(PI_x * pow(x_p, -1.0 / ga) / (r_c * x_v), 0.0, 1.0);
-        T_e = we_min(1500.0, P[P_ETA_SC] * PI_T / rc_g * pow(x_p, 1.0 / ga - 1.0) *
+        double xp_g = pow(x_p, -1.0 / ga); /* x_p^(1/ga - 1) = 1 / (xp_g x_p): one pow a pass */
+        x_r = we_clamp(PI_x * xp_g / (r_c * x_v), 0.0, 1.0);
+        T_e = we_min(1500.0, P[P_ETA_SC] * PI_T / rc_g / (xp_g * x_p) *
                                  (q_in * ((1.0 - x_cv) / c_pa + x_cv / c_va) + T_1 * rc_g));
         double T_1_new = we_max(273.0, x_r * T_e + (1.0 - x_r) * T_im);
         converged = fabs(T_1_new - T_1) < FP_TOL;
