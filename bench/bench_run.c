@@ -1,7 +1,7 @@
 /* bench/bench_run.c — one benchmark run of a model over a cycle, through the
  * C API, with the figures `make bench` needs (bench/run.py drives it):
  *
- *   bench_run MODEL --cycle IN.csv [--rtol R] [--atol A] [--error-norm rms|max]
+ *   bench_run MODEL --cycle IN.csv [--rtol R] [--atol A] [--error-norm rms|max] [--max-order Q]
  *             [--fixed-step H] [--max-step H] [--dt-out S] [--t-end T] [--init-given]
  *             [--out OUT.csv] [--json FILE]
  *
@@ -101,7 +101,7 @@ static double pct(const double *sorted, long n, double p) {
 }
 
 static void usage(void) {
-    fprintf(stderr, "usage: bench_run MODEL --cycle IN.csv [--rtol R] [--atol A] [--error-norm rms|max]\n"
+    fprintf(stderr, "usage: bench_run MODEL --cycle IN.csv [--rtol R] [--atol A] [--error-norm rms|max] [--max-order Q]\n"
                     "                 [--fixed-step H] [--max-step H]\n"
                     "                 [--dt-out S] [--t-end T] [--init-given] [--warm-start T] [--reps N]\n"
                     "                 [--out OUT.csv] [--json FILE]\n");
@@ -169,6 +169,7 @@ int main(int argc, char **argv) {
         else if (!strcmp(a, "--fixed-step") && has) o.fixed_step = atof(argv[++i]);
         else if (!strcmp(a, "--max-step") && has) o.max_step = atof(argv[++i]);
         else if (!strcmp(a, "--error-norm") && has) o.error_norm = !strcmp(argv[++i], "max") ? EDL_NORM_MAX : EDL_NORM_RMS;
+        else if (!strcmp(a, "--max-order") && has) o.max_order = atoi(argv[++i]);
         else if (!strcmp(a, "--dt-out") && has) dt_out = atof(argv[++i]);
         else if (!strcmp(a, "--t-end") && has) t_end = atof(argv[++i]);
         else if (!strcmp(a, "--warm-start") && has) warm = atof(argv[++i]);
@@ -304,9 +305,9 @@ int main(int argc, char **argv) {
     FILE *j = json_path ? fopen(json_path, "w") : stdout;
     if (!j) { perror(json_path); return 1; }
     fprintf(j, "{\"model\": \"%s\", \"cycle\": \"%s\", \"status\": %d,\n", model_path, cycle_path, rc);
-    fprintf(j, " \"mode\": \"%s\", \"rtol\": %g, \"atol\": %g, \"error_norm\": \"%s\", \"fixed_step\": %g, \"dt_out\": %g,\n",
+    fprintf(j, " \"mode\": \"%s\", \"rtol\": %g, \"atol\": %g, \"error_norm\": \"%s\", \"max_order\": %d, \"fixed_step\": %g, \"dt_out\": %g,\n",
             o.fixed_step > 0 ? "fixed" : "cvode", o.rtol, o.atol, o.error_norm == EDL_NORM_MAX ? "max" : "rms",
-            o.fixed_step, dt_out);
+            o.max_order ? o.max_order : 5, o.fixed_step, dt_out);
     fprintf(j, " \"nstates\": %d, \"jacobian_nnz\": %d, \"jacobian_colors\": %d, \"noutputs\": %d,\n",
             edl_sim_nstates(s), nnz, edl_sim_ncolors(s), ny);
     fprintf(j, " \"t0\": %.17g, \"t1\": %.17g, \"sim_time_s\": %.17g, \"rows\": %ld,\n", t0, t1, st.sim_time_s, r.n);

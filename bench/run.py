@@ -9,7 +9,8 @@ of it to BUILD/bench/results.json.
 Cases
   <engine>_cvode_default   CVODE BDF + KLU at the library default rtol = atol = 1e-6
   <engine>_cvode_fast      rtol = atol = 1e-4 with the max error norm (every state within its
-                           own tolerance; edl-run --error-norm max): the fast setting
+                           own tolerance) and BDF order <= 2 (edl-run --error-norm max
+                           --max-order 2): the fast setting
   <engine>_fixed_1ms       the fixed-step ROS2 mode, H = 1 ms (twice: bit-identity)
   <engine>_reference       rtol = atol = 1e-8, run once (cached while its inputs are unchanged): the reference
   scaling_<family>_N       generated networks of N branches (see scaling_model)
@@ -38,8 +39,10 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
 # The fast setting of every engine: CVODE at rtol = atol = 1e-4, each state held to its
-# own tolerance (the max error norm; the RMS norm lets one state exceed it by sqrt(n)).
-FAST = ["--rtol", "1e-4", "--atol", "1e-4", "--error-norm", "max"]
+# own tolerance (the max error norm; the RMS norm lets one state exceed it by sqrt(n)),
+# BDF orders up to 2 (A-stable: at orders 3-5 truck13l's post-turbine pressure rang with
+# long steps).
+FAST = ["--rtol", "1e-4", "--atol", "1e-4", "--error-norm", "max", "--max-order", "2"]
 
 
 def engines():

@@ -18,7 +18,7 @@ exit code, wall time, real-time factor, steps, and the error line of a failed ru
 and to stdout as a table.  Exit status 0 when every job succeeded, 1 otherwise.
 
 Options after the known ones (--rtol, --atol, --fixed-step, --dt-out, --init-given,
---max-step, --t-end, --error-norm) are passed to every edl-run.  Jobs run in parallel as separate
+--max-step, --t-end, --error-norm, --max-order) are passed to every edl-run.  Jobs run in parallel as separate
 processes (--jobs, default: the number of cores); each is single-threaded, so N jobs
 use N cores.  Ctrl-C stops the running jobs (edl-run keeps their partial results).
 """

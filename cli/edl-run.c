@@ -1,7 +1,8 @@
 /* edl-run — simulate a model over a cycle CSV (contract in DESIGN.md):
  *   edl-run MODEL --cycle IN.csv --out OUT.csv [--dt-out S] [--rtol R]
  *           [--atol A] [--fixed-step H] [--max-step H] [--t-end T]
- *           [--init FILE | --init-given] [--error-norm rms|max] [--stats-json FILE] [--quiet]
+ *           [--init FILE | --init-given] [--error-norm rms|max] [--max-order Q]
+ *           [--stats-json FILE] [--quiet]
  * Exit: 0 ok; 1 bad input (model, cycle, options); 2 usage; 3 no steady
  * state; 4 solver failure (results so far kept); 130 interrupted. */
 #include <jansson.h>
@@ -62,7 +63,7 @@ static void usage(void) {
     fprintf(stderr,
             "usage: edl-run MODEL --cycle IN.csv --out OUT.csv [--dt-out S] [--rtol R] [--atol A]\n"
             "               [--fixed-step H] [--max-step H] [--t-end T] [--init FILE | --init-given]\n"
-            "               [--error-norm rms|max] [--stats-json FILE] [--quiet]\n");
+            "               [--error-norm rms|max] [--max-order Q] [--stats-json FILE] [--quiet]\n");
 }
 
 int main(int argc, char **argv) {
@@ -92,6 +93,11 @@ int main(int argc, char **argv) {
             if (!strcmp(v, "rms")) o.error_norm = EDL_NORM_RMS;
             else if (!strcmp(v, "max")) o.error_norm = EDL_NORM_MAX;
             else { tool_fail("edl-run", "--error-norm: expected 'rms' or 'max', got '%s'", v); return 2; }
+        } else if (!strcmp(a, "--max-order") && has) {
+            char *e_;
+            long q = strtol(argv[++i], &e_, 10);
+            if (*e_ || q < 1 || q > 5) { tool_fail("edl-run", "--max-order: expected 1..5, got '%s'", argv[i]); return 2; }
+            o.max_order = (int)q;
         }
         else if (!strcmp(a, "--quiet")) quiet = 1;
         else if (!strcmp(a, "-h") || !strcmp(a, "--help")) { usage(); return 0; }

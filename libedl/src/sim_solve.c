@@ -254,6 +254,7 @@ static int start_cvode(edl_sim *s) {
      * wall 3.46 -> 3.20 s (two runs each), error 0.88 -> 0.92 %; rtol 1e-6
      * and we2011 unchanged. */
     CVodeSetMaxNonlinIters(s->cvode, 5);
+    if (s->o.max_order > 0) CVodeSetMaxOrd(s->cvode, s->o.max_order);
     if (s->o.max_step > 0) CVodeSetMaxStep(s->cvode, s->o.max_step);
     return 0;
 }

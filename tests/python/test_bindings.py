@@ -179,6 +179,9 @@ def test_held_input_survives_save_and_error_norm_option(tmp_path):
         assert df["y"].iloc[-1] == pytest.approx(4.0, rel=1e-9)
     with pytest.raises(ValueError, match="error_norm"):
         m.simulate(error_norm="l2")
+    with pytest.raises(ValueError, match="max_order"):
+        m.simulate(max_order=6)
+    assert m.simulate(max_order=2).options["max_order"] == 2
 
 
 # ---- runs ---------------------------------------------------------------------------------------------------

@@ -130,7 +130,8 @@ EDL_NORM_RMS, EDL_NORM_MAX = 0, 1
 
 class SimOptions(Structure):
     _fields_ = [("rtol", c_double), ("atol", c_double), ("fixed_step", c_double),
-                ("max_step", c_double), ("init", c_int), ("error_norm", c_int)]
+                ("max_step", c_double), ("init", c_int), ("error_norm", c_int),
+                ("max_order", c_int)]
 
 
 class SimStats(Structure):

@@ -244,7 +244,8 @@ class Model:
 
     # simulation
     def simulate(self, **options):
-        """A new Simulation of this model (options: rtol, atol, fixed_step, max_step, init, error_norm)."""
+        """A new Simulation of this model (options: rtol, atol, fixed_step, max_step, init, error_norm,
+        max_order)."""
         return Simulation(self, **options)
 
     def run(self, cycle, dt_out=0.1, t_end=None, timeout=None, **options):
@@ -302,7 +303,7 @@ class Simulation:
     """
 
     def __init__(self, model, *, rtol=None, atol=None, fixed_step=None, max_step=None, init="steady",
-                 error_norm="rms"):
+                 error_norm="rms", max_order=None):
         if isinstance(model, (str, os.PathLike)):
             model = Model(model)
         self.model = model
@@ -322,8 +323,13 @@ class Simulation:
         if error_norm not in _NORM:
             raise ValueError(f"error_norm must be one of {sorted(_NORM)}, not {error_norm!r}")
         o.error_norm = _NORM[error_norm]
+        if max_order is not None:
+            if max_order not in range(1, 6):
+                raise ValueError(f"max_order must be 1..5, not {max_order!r}")
+            o.max_order = max_order
         self.options = {"rtol": o.rtol, "atol": o.atol, "fixed_step": o.fixed_step,
-                        "max_step": o.max_step, "init": init, "error_norm": error_norm}
+                        "max_step": o.max_step, "init": init, "error_norm": error_norm,
+                        "max_order": o.max_order or 5}
         self._opts = o
         with capture_errors() as errs:
             self._h = lib.edl_sim_create(model._h, byref(o), _lib.LOGP)

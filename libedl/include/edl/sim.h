@@ -46,6 +46,9 @@ typedef struct {
     double max_step;    /* > 0: upper bound on the variable step [s] */
     edl_init_mode init; /* default EDL_INIT_STEADY */
     edl_error_norm error_norm; /* variable step only; default EDL_NORM_RMS */
+    int max_order;      /* highest BDF order CVODE may use, 1..5; 0 (default): 5.  Orders
+                           above 2 are not A-stable: with long steps a lightly damped fast
+                           mode can ring (2 suits loose tolerances) */
 } edl_sim_options;
 
 void edl_sim_options_default(edl_sim_options *o);
