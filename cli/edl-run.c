@@ -2,7 +2,9 @@
  *   edl-run MODEL --cycle IN.csv --out OUT.csv [--dt-out S] [--rtol R]
  *           [--atol A] [--fixed-step H] [--max-step H] [--t-end T]
  *           [--init FILE | --init-given] [--error-norm rms|max] [--max-order Q]
- *           [--stats-json FILE] [--quiet]
+ *           [--jac-refresh-steps R] [--stats-json FILE] [--quiet]
+ * --jac-refresh-steps R (fixed step): the Jacobian refreshed over R steps, a
+ * share of its colours each step (default 1: all of it every step).
  * Exit: 0 ok; 1 bad input (model, cycle, options); 2 usage; 3 no steady
  * state; 4 solver failure (results so far kept); 130 interrupted. */
 #include <jansson.h>
@@ -42,7 +44,7 @@ static int write_stats(const char *path, const edl_sim *s, const char *model, co
                        int status) {
     edl_sim_stats st;
     edl_sim_get_stats(s, &st);
-    json_t *o = json_pack("{s:s, s:s, s:f, s:f, s:f, s:I, s:I, s:I, s:I, s:I, s:I, s:I, s:I, s:i}",
+    json_t *o = json_pack("{s:s, s:s, s:f, s:f, s:f, s:I, s:I, s:I, s:I, s:I, s:I, s:I, s:I, s:I, s:i}",
                           "model", model, "cycle", cycle ? cycle : "", "wall_time_s", st.wall_time_s,
                           "sim_time_s", st.sim_time_s,
                           "real_time_factor", st.wall_time_s > 0 ? st.sim_time_s / st.wall_time_s : 0.0,
@@ -51,7 +53,8 @@ static int write_stats(const char *path, const edl_sim *s, const char *model, co
                           "klu_factorizations", (json_int_t)st.klu_factorizations,
                           "err_test_fails", (json_int_t)st.err_test_fails,
                           "nonlin_conv_fails", (json_int_t)st.nonlin_conv_fails,
-                          "discards", (json_int_t)st.discards, "status", status);
+                          "discards", (json_int_t)st.discards, "fixed_retries", (json_int_t)st.fixed_retries,
+                          "status", status);
     json_object_set_new(o, "nstates", json_integer(edl_sim_nstates(s)));
     json_object_set_new(o, "jacobian_colors", json_integer(edl_sim_ncolors(s)));
     int rc = json_dump_file(o, path, JSON_INDENT(2));
@@ -63,7 +66,8 @@ static void usage(void) {
     fprintf(stderr,
             "usage: edl-run MODEL --cycle IN.csv --out OUT.csv [--dt-out S] [--rtol R] [--atol A]\n"
             "               [--fixed-step H] [--max-step H] [--t-end T] [--init FILE | --init-given]\n"
-            "               [--error-norm rms|max] [--max-order Q] [--stats-json FILE] [--quiet]\n");
+            "               [--error-norm rms|max] [--max-order Q] [--jac-refresh-steps R] [--stats-json FILE]\n"
+            "               [--quiet]\n");
 }
 
 int main(int argc, char **argv) {
@@ -88,6 +92,15 @@ int main(int argc, char **argv) {
         else if (!strcmp(a, "--fixed-step")) NEXT_D(o.fixed_step);
         else if (!strcmp(a, "--max-step")) NEXT_D(o.max_step);
         else if (!strcmp(a, "--t-end")) NEXT_D(t_end);
+        else if (!strcmp(a, "--jac-refresh-steps")) {
+            double r = 0;
+            NEXT_D(r);
+            if (!(r >= 1 && r <= 1e6) || r != (int)r) {
+                tool_fail("edl-run", "--jac-refresh-steps: expected an integer >= 1, got '%s'", argv[i]);
+                return 2;
+            }
+            o.jac_refresh_steps = (int)r;
+        }
         else if (!strcmp(a, "--error-norm") && has) {
             const char *v = argv[++i];
             if (!strcmp(v, "rms")) o.error_norm = EDL_NORM_RMS;

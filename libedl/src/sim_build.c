@@ -571,6 +571,7 @@ void edl_sim_options_default(edl_sim_options *o) {
     o->rtol = 1e-6;
     o->atol = 1e-6;
     o->init = EDL_INIT_STEADY;
+    o->jac_refresh_steps = 1;
 }
 
 edl_sim *edl_sim_create(const edl_model *m, const edl_sim_options *o, edl_log *log) {
@@ -627,6 +628,7 @@ void edl_sim_free(edl_sim *s) {
     free(s->nodes); free(s->order); free(s->groups); free(s->with_states); free(s->with_step);
     free(s->in_val); free(s->in_comp); free(s->in_col); free(s->out_src); free(s->out_val);
     free(s->colptr); free(s->rowind); free(s->sun_colptr); free(s->sun_rowind); free(s->color); free(s->color_start); free(s->color_cols);
-    free(s->k1); free(s->k2); free(s->xs); free(s->acc); free(s->x_held); free(s->row_live);
+    free(s->k1); free(s->k2); free(s->xs); free(s->fjac); free(s->fwt); free(s->fest); free(s->fcomp); free(s->flist); free(s->fmark); free(s->fage);
+    free(s->fchg); free(s->fhot); free(s->acc); free(s->x_held); free(s->row_live);
     free(s);
 }

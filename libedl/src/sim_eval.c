@@ -207,6 +207,35 @@ static double increment(const edl_sim *s, const double *x, int j) {
     return s->fd_rel * a;
 }
 
+/* The columns of colour c into vals: x perturbed in the colour's columns
+ * (xp = x elsewhere, and back to x on return), its FD plan run; chg[c]
+ * (if chg) raised to the largest change (edl__jac_fd_list). */
+static int fd_colour(edl_sim *s, double t, const double *x, const double *f0, double *vals, int c, double *xp,
+                     double *f1, double *chg) {
+    for (int q = s->color_start[c]; q < s->color_start[c + 1]; q++) {
+        int j = s->color_cols[q];
+        xp[j] = x[j] + increment(s, x, j);
+    }
+    int st = rhs_colour(s, t, xp, f1, c);
+    s->fd_rhs++;
+    if (st) return st;
+    for (int q = s->color_start[c]; q < s->color_start[c + 1]; q++) {
+        int j = s->color_cols[q];
+        double inv = 1.0 / (xp[j] - x[j]);
+        for (int k = s->colptr[j]; k < s->colptr[j + 1]; k++) {
+            int i = s->rowind[k];
+            double v = (f1[i] - f0[i]) * inv;
+            if (chg) {
+                double d = fabs(v - vals[k]) * s->nominal[j] * s->fwt[i];
+                if (d > chg[c]) chg[c] = d;
+            }
+            vals[k] = v;
+        }
+        xp[j] = x[j];
+    }
+    return 0;
+}
+
 int edl__jac_fd(edl_sim *s, double t, const double *x, const double *f0, double *vals) {
     double *xp = s->tmp3, *f1 = s->tmp4;
     memcpy(xp, x, (size_t)s->n * sizeof(double));
@@ -216,22 +245,29 @@ int edl__jac_fd(edl_sim *s, double t, const double *x, const double *f0, double 
     int st0 = edl__rhs(s, t, x, f1);
     if (st0) return st0;
     for (int c = 0; c < s->ncolors; c++) {
-        for (int q = s->color_start[c]; q < s->color_start[c + 1]; q++) {
-            int j = s->color_cols[q];
-            xp[j] = x[j] + increment(s, x, j);
-        }
-        int st = rhs_colour(s, t, xp, f1, c);
-        s->fd_rhs++;
+        int st = fd_colour(s, t, x, f0, vals, c, xp, f1, NULL);
         if (st) return st;
-        for (int q = s->color_start[c]; q < s->color_start[c + 1]; q++) {
-            int j = s->color_cols[q];
-            double inv = 1.0 / (xp[j] - x[j]);
-            for (int k = s->colptr[j]; k < s->colptr[j + 1]; k++) {
-                int i = s->rowind[k];
-                vals[k] = (f1[i] - f0[i]) * inv;
-            }
-            xp[j] = x[j];
+    }
+    return 0;
+}
+
+int edl__jac_fd_list(edl_sim *s, double t, const double *x, const double *f0, double *vals, const int *list,
+                     int count, double *chg) {
+    double *xp = s->tmp3, *f1 = s->tmp4;
+    memcpy(xp, x, (size_t)s->n * sizeof(double));
+    for (int q = 0; q < count; q++) {
+        int c = list[q];
+        /* colour c's plan also re-runs colour c - 1's groups, so after any
+         * other colour d (or after the last colour, before colour 0) the
+         * groups d perturbed are first put back to the base point by d's
+         * own plan at x */
+        if (q > 0 && list[q - 1] != c - 1) {
+            int st = rhs_colour(s, t, x, f1, list[q - 1]);
+            if (st) return st;
         }
+        if (chg) chg[c] = 0.0;
+        int st = fd_colour(s, t, x, f0, vals, c, xp, f1, chg);
+        if (st) return st;
     }
     return 0;
 }

@@ -74,6 +74,17 @@ struct edl_sim {
     /* fixed-step */
     double *k1, *k2, *xs;
     N_Vector kv, bv;
+    /* jac_refresh_steps > 1 (sim_solve.c, fixed step) */
+    double *fjac;             /* the Jacobian kept between steps (pattern order) */
+    double *fwt;              /* 1/nominal per state, 0 for accumulators */
+    double *fest;             /* per state: stage difference of the last step (fwt units) */
+    int *fcomp;               /* component of each state */
+    int *flist;               /* colours of this step's refresh */
+    long *fmark, *fage;       /* per colour: step stamp of this list, of its last refresh */
+    double *fchg, *fhot;      /* per colour: max |dJ| (nominal units) at its refresh, h |dJ| a step */
+    long fjac_stamp;          /* refresh steps so far */
+    int fjac_valid;           /* fjac complete (every colour filled) */
+    int fjac_next;            /* the next colour of the round */
     /* failure attribution */
     int fail_comp, fail_state; double fail_t; edl_status fail_status;
     int fail_negative;        /* the failing state went below zero (else non-finite) */
@@ -95,6 +106,14 @@ int edl__rhs(edl_sim *s, double t, const double *x, double *xdot);
 #define EDL_FD_REL 1e-10
 #define EDL_FD_REL_SQRT_EPS 1.4901161193847656e-08
 int edl__jac_fd(edl_sim *s, double t, const double *x, const double *f0, double *vals);
+/* The columns of the colours list[0..count-1] (distinct; runs of
+ * consecutive colours cost least) into vals, the other entries left as they
+ * are.  The port buffers must hold the base point: the caller has just
+ * evaluated f0 = f(t, x) with edl__rhs.  chg (per colour, may be NULL): the
+ * largest change of a colour's entries, |new - old| nominal_j / nominal_i
+ * over rows i with s->fwt[i] != 0. */
+int edl__jac_fd_list(edl_sim *s, double t, const double *x, const double *f0, double *vals, const int *list,
+                     int count, double *chg);
 void edl__inputs_at(edl_sim *s, double t);
 void edl__fail_message(edl_sim *s, const char *what);
 

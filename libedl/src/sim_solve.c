@@ -369,19 +369,112 @@ static int check_rows_upto(edl_sim *s, double t) {
 }
 
 /* ---- fixed step: ROS2 (Verwer et al. 1999), gamma = 1 + 1/sqrt(2):
- *   (I - g h J) k1 = f(t, x)
- *   (I - g h J) k2 = f(t + h, x + h k1) - 2 k1
+ *   (I - g h W) k1 = f(t, x)
+ *   (I - g h W) k2 = f(t + h, x + h k1) - 2 k1
  *   x+ = x + 1.5 h k1 + 0.5 h k2
- * second order and L-stable; a W-method (order 2 for any matrix in place of
- * J); one KLU refactorisation a step. */
-static int fixed_step(edl_sim *s, double h) {
+ * second order and L-stable with W = J; a W-method: order 2 for any matrix
+ * W; one KLU refactorisation a step.
+ *
+ * jac_refresh_steps R > 1: W is the FD Jacobian kept between steps, of which
+ * each step refreshes
+ *   - the next ceil(ncolors / R) colours of a round (all of them over R steps),
+ *   - the "hot" colours: those whose entries of h J (nominal units) moved by
+ *     more than FIX_HOT a step at their last refresh,
+ *   - the colours of the components of the (up to FIX_PICKS) states whose
+ *     stage difference |x+ - (x + h k1)| (nominal units) exceeded FIX_EST_LO
+ *     in the last step, up to as many colours again as the round's;
+ * and a step whose stage difference exceeds FIX_EST_HI is taken again with
+ * the whole Jacobian at (t, x) (s->st.fixed_retries).
+ * Why: with W = r J on a mode y' = lambda y the step's factor stays within
+ * 1 for every h lambda < 0 only while r >= ~0.15 (max |R| = 6.4 at r = 0.1,
+ * 46 at 0.05).  truck13l's stiff volumes (the EGR legs v_egr1/v_egr2, the
+ * post-turbine pt: entries of h J up to 4e3, flow laws whose conductance
+ * changes 300-fold within a few ms near zero pressure drop) make such a W
+ * within 2..8 steps: a plain round unstable in 0.02 s from the model's
+ * states and at WHTC 37.3 s warm (R = 8), its amplification's spectral
+ * radius 1.3..4.8 against 1.0 with the fresh J.  Measured with R = 8,
+ * truck13l WHTC 31..91 s warm: 5 retries in 60 000 steps. */
+#define FIX_HOT 0.03
+#define FIX_EST_LO 1e-4 /* R = 1 runs: p99.9 of the stage difference 8e-5 */
+#define FIX_EST_HI 1e-2 /* R = 1: never above 1.7e-2 in 60 s of WHTC */
+#define FIX_PICKS 3
+
+/* Colours of the round per step: ceil(ncolors / R), all of them for R <= 1. */
+static int fixed_colours_per_step(const edl_sim *s) {
+    int r = s->o.jac_refresh_steps > 1 ? s->o.jac_refresh_steps : 1;
+    return (s->ncolors + r - 1) / r;
+}
+
+static void add_colour(edl_sim *s, int c, int *count) {
+    if (s->fmark[c] == s->fjac_stamp) return;
+    s->fmark[c] = s->fjac_stamp;
+    s->flist[(*count)++] = c;
+}
+
+/* This step's colours (see above) into s->flist, ascending; their count. */
+static int fixed_refresh_list(edl_sim *s, int per) {
+    int count = 0;
+    s->fjac_stamp++;
+    for (int q = 0; q < per; q++) add_colour(s, (s->fjac_next + q) % s->ncolors, &count);
+    for (int pick = 0; pick < FIX_PICKS && count < 2 * per; pick++) {
+        int bi = -1;
+        double best = FIX_EST_LO;
+        for (int i = 0; i < s->n; i++)
+            if (s->fest[i] > best) { best = s->fest[i]; bi = i; }
+        if (bi < 0) break;
+        int c = s->fcomp[bi];
+        for (int j = s->xoff[c]; j < s->xoff[c] + s->nx[c]; j++) {
+            s->fest[j] = 0.0; /* picked */
+            if (count < 2 * per) add_colour(s, s->color[j], &count);
+        }
+    }
+    for (int c = 0; c < s->ncolors; c++)
+        if (s->fhot[c] > FIX_HOT) add_colour(s, c, &count);
+    for (int q = 1; q < count; q++) /* insertion sort: a few dozen colours */
+        for (int r = q; r > 0 && s->flist[r - 1] > s->flist[r]; r--) {
+            int tmp = s->flist[r];
+            s->flist[r] = s->flist[r - 1];
+            s->flist[r - 1] = tmp;
+        }
+    return count;
+}
+
+/* W at (t, x) into A (f0 = f(t, x) just evaluated): the whole FD Jacobian
+ * if fresh, the kept one is incomplete or every colour is due each step;
+ * else some colours of the kept one (fixed_refresh_list). */
+static int fixed_jacobian(edl_sim *s, double h, const double *f0, int fresh) {
+    int per = fixed_colours_per_step(s);
+    if (per >= s->ncolors) return fill_jac(s, s->t, s->x, f0, s->A);
+    if (fresh || !s->fjac_valid) {
+        if (edl__jac_fd(s, s->t, s->x, f0, s->fjac)) return -1;
+        s->fjac_valid = 1;
+        s->fjac_next = 0;
+        for (int c = 0; c < s->ncolors; c++) s->fage[c] = s->fjac_stamp;
+    } else {
+        int count = fixed_refresh_list(s, per);
+        if (edl__jac_fd_list(s, s->t, s->x, f0, s->fjac, s->flist, count, s->fchg)) return -1;
+        for (int q = 0; q < count; q++) { /* h |dJ| a step since the colour's last refresh */
+            int c = s->flist[q];
+            s->fhot[c] = h * s->fchg[c] / (double)(s->fjac_stamp - s->fage[c]);
+            s->fage[c] = s->fjac_stamp;
+        }
+        s->fjac_next += per;
+        if (s->fjac_next >= s->ncolors) { s->fjac_next -= s->ncolors; s->st.jac_evals++; }
+    }
+    memcpy(SUNSparseMatrix_Data(s->A), s->fjac, (size_t)s->nnz * sizeof(double));
+    return 0;
+}
+
+/* One attempt at a step of h from (t, x) into xs; x and t stay as they were.
+ * 0 ok, -1 failure (recorded for the message). */
+static int fixed_attempt(edl_sim *s, double h, int fresh) {
     const double g = 1.0 + 1.0 / sqrt(2.0);
     int n = s->n;
-    double *x = s->x, *f0 = s->xdot;
+    double *x = s->x, *f0 = s->xdot, *xs = s->xs;
     int st = edl__rhs(s, s->t, x, f0);
     if (st) return -1;
-    if (fill_jac(s, s->t, x, f0, s->A)) return -1;
-    SUNMatScaleAddI(-(g * h), s->A); /* M = I - g h J */
+    if (fixed_jacobian(s, h, f0, fresh)) return -1;
+    SUNMatScaleAddI(-(g * h), s->A); /* M = I - g h W */
     if (SUNLinSolSetup(s->LS, s->A)) return -1;
     s->st.lin_setups++;
     s->st.klu_factorizations++;
@@ -389,27 +482,54 @@ static int fixed_step(edl_sim *s, double h) {
     memcpy(b, f0, n * sizeof(double));
     if (SUNLinSolSolve(s->LS, s->A, s->kv, s->bv, 0)) return -1;
     memcpy(k1, N_VGetArrayPointer(s->kv), n * sizeof(double));
-    for (int i = 0; i < n; i++) s->xs[i] = x[i] + h * k1[i];
-    if (edl__rhs(s, s->t + h, s->xs, b)) return -1;
+    for (int i = 0; i < n; i++) xs[i] = x[i] + h * k1[i];
+    if (edl__rhs(s, s->t + h, xs, b)) return -1;
     for (int i = 0; i < n; i++) b[i] -= 2.0 * k1[i];
     if (SUNLinSolSolve(s->LS, s->A, s->kv, s->bv, 0)) return -1;
     memcpy(k2, N_VGetArrayPointer(s->kv), n * sizeof(double));
-    for (int i = 0; i < n; i++) x[i] += h * (1.5 * k1[i] + 0.5 * k2[i]);
-    s->t += h;
-    s->st.steps++;
+    for (int i = 0; i < n; i++) xs[i] = x[i] + h * (1.5 * k1[i] + 0.5 * k2[i]);
     const double *posv = N_VGetArrayPointer(s->constraints); /* 1 for positive states */
     for (int i = 0; i < n; i++) {
-        if (isfinite(x[i]) && !(posv[i] != 0.0 && x[i] < 0)) continue;
+        if (isfinite(xs[i]) && !(posv[i] != 0.0 && xs[i] < 0)) continue;
         int c = 0;
         is_positive(s, i, &c); /* the component, for the message */
         s->fail_comp = c;
         s->fail_state = i - s->xoff[c];
-        s->fail_t = s->t;
+        s->fail_t = s->t + h;
         s->fail_status = EDL_ERROR;
-        s->fail_negative = isfinite(x[i]);
+        s->fail_negative = isfinite(xs[i]);
         return -1;
     }
-    step_completed(s, s->t, x);
+    return 0;
+}
+
+/* max_i |x+ - (x + h k1)|_i / nominal_i = |0.5 h (k1 + k2)|_i / nominal_i over
+ * the states other than accumulators (which feed no derivative); per state
+ * into s->fest. */
+static double stage_difference(edl_sim *s, double h) {
+    double m = 0.0;
+    for (int i = 0; i < s->n; i++) {
+        double e = fabs(0.5 * h * (s->k1[i] + s->k2[i])) * s->fwt[i];
+        s->fest[i] = e;
+        if (e > m) m = e;
+    }
+    return m;
+}
+
+/* A step; with a partly aged W one that fails or whose stage difference
+ * exceeds FIX_EST_HI is taken again with the whole Jacobian at (t, x). */
+static int fixed_step(edl_sim *s, double h) {
+    int rc = fixed_attempt(s, h, 0);
+    if (fixed_colours_per_step(s) < s->ncolors && (rc || stage_difference(s, h) > FIX_EST_HI)) {
+        s->st.fixed_retries++;
+        rc = fixed_attempt(s, h, 1);
+        if (!rc) stage_difference(s, h);
+    }
+    if (rc) return -1;
+    memcpy(s->x, s->xs, (size_t)s->n * sizeof(double));
+    s->t += h;
+    s->st.steps++;
+    step_completed(s, s->t, s->x);
     return 0;
 }
 
@@ -426,6 +546,31 @@ static int start_fixed(edl_sim *s) {
         s->k1 = calloc(s->n, sizeof(double));
         s->k2 = calloc(s->n, sizeof(double));
         s->xs = calloc(s->n, sizeof(double));
+    }
+    if (fixed_colours_per_step(s) < s->ncolors && !s->fjac) {
+        int n1 = s->n + 1, nk = s->ncolors + 1;
+        s->fjac = malloc((size_t)(s->nnz + 1) * sizeof(double));
+        s->fwt = malloc((size_t)n1 * sizeof(double));
+        s->fest = calloc((size_t)n1, sizeof(double));
+        s->fcomp = malloc((size_t)n1 * sizeof(int));
+        s->flist = malloc((size_t)nk * sizeof(int));
+        s->fmark = calloc((size_t)nk, sizeof(long));
+        s->fage = calloc((size_t)nk, sizeof(long));
+        s->fchg = calloc((size_t)nk, sizeof(double));
+        s->fhot = calloc((size_t)nk, sizeof(double));
+        if (!s->fjac || !s->fwt || !s->fest || !s->fcomp || !s->flist || !s->fmark || !s->fage || !s->fchg || !s->fhot)
+            return -1;
+        for (int c = 0; c < s->nc; c++)
+            for (int j = 0; j < s->nx[c]; j++) {
+                int i = s->xoff[c] + j;
+                s->fcomp[i] = c;
+                s->fwt[i] = (s->inst[c].d->states[j].flags & EDL_STATE_ACCUMULATOR) ? 0.0 : 1.0 / s->nominal[i];
+            }
+    }
+    s->fjac_valid = 0; /* the whole Jacobian at the first step of a (re)start */
+    if (s->fjac) {
+        memset(s->fest, 0, (size_t)s->n * sizeof(double));
+        memset(s->fhot, 0, (size_t)s->ncolors * sizeof(double));
     }
     return 0;
 }

@@ -245,7 +245,7 @@ class Model:
     # simulation
     def simulate(self, **options):
         """A new Simulation of this model (options: rtol, atol, fixed_step, max_step, init, error_norm,
-        max_order)."""
+        max_order, jac_refresh_steps)."""
         return Simulation(self, **options)
 
     def run(self, cycle, dt_out=0.1, t_end=None, timeout=None, **options):
@@ -303,7 +303,7 @@ class Simulation:
     """
 
     def __init__(self, model, *, rtol=None, atol=None, fixed_step=None, max_step=None, init="steady",
-                 error_norm="rms", max_order=None):
+                 error_norm="rms", max_order=None, jac_refresh_steps=None):
         if isinstance(model, (str, os.PathLike)):
             model = Model(model)
         self.model = model
@@ -327,9 +327,13 @@ class Simulation:
             if max_order not in range(1, 6):
                 raise ValueError(f"max_order must be 1..5, not {max_order!r}")
             o.max_order = max_order
+        if jac_refresh_steps is not None:
+            if int(jac_refresh_steps) != jac_refresh_steps or jac_refresh_steps < 1:
+                raise ValueError(f"jac_refresh_steps must be an integer >= 1, not {jac_refresh_steps!r}")
+            o.jac_refresh_steps = int(jac_refresh_steps)
         self.options = {"rtol": o.rtol, "atol": o.atol, "fixed_step": o.fixed_step,
                         "max_step": o.max_step, "init": init, "error_norm": error_norm,
-                        "max_order": o.max_order or 5}
+                        "max_order": o.max_order or 5, "jac_refresh_steps": o.jac_refresh_steps}
         self._opts = o
         with capture_errors() as errs:
             self._h = lib.edl_sim_create(model._h, byref(o), _lib.LOGP)

@@ -8,9 +8,10 @@
  *   filled by coloured finite differences from the structural pattern
  *   (Curtis-Powell-Reid: one RHS evaluation per colour), with CVODE's own
  *   increment rule; integration stops at every input breakpoint.
- *   Fixed step: linearly implicit (Rosenbrock-Euler / W) step of size H with
- *   the same sparse Jacobian, refreshed every step, KLU numeric refactor
- *   only; bounded cost, no allocation within a step, repeatable bit for bit.
+ *   Fixed step: linearly implicit (ROS2, a W-method) step of size H with
+ *   the same sparse Jacobian, refreshed every step or a few colours a step
+ *   (jac_refresh_steps), KLU numeric refactor only; bounded cost, no
+ *   allocation within a step, repeatable bit for bit.
  * Not thread-safe: one simulation per thread; several simulations of the
  * same model may run in parallel.
  */
@@ -49,6 +50,12 @@ typedef struct {
     int max_order;      /* highest BDF order CVODE may use, 1..5; 0 (default): 5.  Orders
                            above 2 are not A-stable: with long steps a lightly damped fast
                            mode can ring (2 suits loose tolerances) */
+    int jac_refresh_steps; /* fixed step only: R > 1 refreshes the FD Jacobian over R steps,
+                              ceil(colours / R) colours a step besides those seen changing
+                              fast, the others kept from earlier steps (a W-method is of
+                              order 2 with any matrix); a step that looks unstable is taken
+                              again with the whole Jacobian.  Default 1: all of it every
+                              step; values < 1 count as 1 */
 } edl_sim_options;
 
 void edl_sim_options_default(edl_sim_options *o);
@@ -57,6 +64,7 @@ typedef struct {
     long steps, rhs_evals, jac_evals, lin_setups, klu_factorizations, err_test_fails,
         nonlin_conv_fails, discards;
     double wall_time_s, sim_time_s;
+    long fixed_retries; /* fixed step, jac_refresh_steps > 1: steps taken again with the whole Jacobian */
 } edl_sim_stats;
 
 /* Instantiate every component (setup + initial states).  NULL on error
