@@ -12,6 +12,9 @@ Cases
                            own tolerance) and BDF order <= 2 (edl-run --error-norm max
                            --max-order 2): the fast setting
   <engine>_fixed_1ms       the fixed-step ROS2 mode, H = 1 ms (twice: bit-identity)
+  <engine>_fixed_1ms_refresh8  the same with the Jacobian refreshed over 8 steps
+                           (--jac-refresh-steps 8; fixed_retries: steps taken again with
+                           the whole Jacobian)
   <engine>_reference       rtol = atol = 1e-8, run once (cached while its inputs are unchanged): the reference
   scaling_<family>_N       generated networks of N branches (see scaling_model)
 
@@ -153,8 +156,9 @@ def median_case(name, exe, model, cycle, opts, reps, work, note=None):
     res["real_time_factor"] = res["sim_time_s"] / res["wall_time_s"] if res["wall_time_s"] > 0 else None
     res["real_time_factor_cpu"] = res["sim_time_s"] / res["cpu_time_s"] if res["cpu_time_s"] > 0 else None
     for k in ("steps", "rhs_evals", "jac_evals", "lin_setups", "klu_factorizations", "err_test_fails",
-              "nonlin_conv_fails", "allocs_run", "allocs_in_steps"):
-        res[k] = r0[k]
+              "nonlin_conv_fails", "allocs_run", "allocs_in_steps", "fixed_retries"):
+        if k in r0:
+            res[k] = r0[k]
     # peak memory: the program's own high-water mark (VmHWM); ru_maxrss of the child
     # (os.wait4) also counts the forked Python image before the exec, so it is kept aside
     res["peak_rss_kb"] = int(med("vm_hwm_kb"))
@@ -371,9 +375,10 @@ def targets(results):
     out["truck13l_whtc_under_1s"] = best("truck13l_whtc", 1.0)
     out["we2011_20min_under_0.1s"] = best("we2011_steps", 0.1)
     for n, r in by.items():
-        if n.endswith("_fixed_1ms") and not ok(r):
+        fixed = n.endswith("_fixed_1ms") or n.endswith("_fixed_1ms_refresh8")
+        if fixed and not ok(r):
             out[n] = "FAILED: %s" % " ".join(r.get("error") or [])
-        if n.endswith("_fixed_1ms") and ok(r) and "step_us" in r:
+        if fixed and ok(r) and "step_us" in r:
             p, pc = r["step_us"]["p999"], r["step_cpu_us"]["p999"]
             pm = r.get("step_us_min", {}).get("p999")
             verdict = "MET" if p <= 20 else ("met by the step's own cost (per-step minimum of the in-process "
@@ -383,6 +388,9 @@ def targets(results):
                 p, pc, "-" if pm is None else "%.1f" % pm, verdict)
             out[n + "_no_alloc_in_step"] = "%d allocations in %d steps -> %s" % (
                 r["allocs_in_steps"], r["steps"], "MET" if r["allocs_in_steps"] == 0 else "NOT MET")
+            if r.get("fixed_retries"):
+                out[n + "_retries"] = "%d steps taken again with the whole Jacobian (%.3f %% of %d)" % (
+                    r["fixed_retries"], 100.0 * r["fixed_retries"] / max(r["steps"], 1), r["steps"])
             out[n + "_bit_identical"] = "%s (two processes: %s, repetitions in one process: %s)" % (
                 "MET" if r.get("identical_runs") and r.get("identical_in_process", 1) != 0 else "NOT MET",
                 r.get("identical_runs"), {1: True, 0: False}.get(r.get("identical_in_process"), "-"))
@@ -476,6 +484,7 @@ def main():
             elif a.quick:
                 opts += ["--t-end", "%g" % (t0 + 20.0)]
             cases.append((e["name"] + "_fixed_1ms", opts, 2))
+            cases.append((e["name"] + "_fixed_1ms_refresh8", opts + ["--jac-refresh-steps", "8"], 2))
         if "engines" in only and e.get("only") != "fixed":
             lcp = linear_cp_variant(e["model"], work)
             if lcp:
