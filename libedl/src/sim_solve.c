@@ -55,6 +55,7 @@ typedef struct {
     const double *nominal;
     double *scale;            /* nominal[j] / nominal[row] per entry, in pattern order */
     SUNMatrix own;            /* NULL: scale A in place */
+    int strict;               /* refuse a near-singular matrix (sls_set_strict) */
 } scaled_ls;
 
 static SUNLinearSolver_Type sls_type(SUNLinearSolver S) { return SUNLINEARSOLVER_DIRECT; }
@@ -65,8 +66,26 @@ static int sls_setup(SUNLinearSolver S, SUNMatrix A) {
     double *v = SUNSparseMatrix_Data(A), *w = c->own ? SUNSparseMatrix_Data(c->own) : v;
     sunindextype nnz = SUNSparseMatrix_IndexPointers(A)[SUNSparseMatrix_Columns(A)];
     for (sunindextype k = 0; k < nnz; k++) w[k] = v[k] * c->scale[k];
-    return SUNLinSolSetup_KLU(c->klu, c->own ? c->own : A);
+    SUNMatrix M = c->own ? c->own : A;
+    if (c->strict) {
+        /* SUNLinSolSetup_KLU's refactorisation without its fallback: where
+         * the pivots' ratio (klu_rcond) is below uround^(2/3) it estimates
+         * the condition number and factorises anew with fresh pivots, which
+         * allocates; strict setups report such a matrix as a recoverable
+         * failure instead, for the caller to build a better one */
+        sun_klu_symbolic *sym = SUNLinSol_KLUGetSymbolic(c->klu);
+        sun_klu_numeric *num = SUNLinSol_KLUGetNumeric(c->klu);
+        sun_klu_common *com = SUNLinSol_KLUGetCommon(c->klu);
+        if (!sym || !num) return SUNLinSolSetup_KLU(c->klu, M); /* not factorised yet */
+        if (!sun_klu_refactor(SUNSparseMatrix_IndexPointers(M), SUNSparseMatrix_IndexValues(M), w, sym, num, com) ||
+            !sun_klu_rcond(sym, num, com) || com->rcond < pow(SUN_UNIT_ROUNDOFF, 2.0 / 3.0))
+            return SUNLS_PACKAGE_FAIL_REC;
+        return SUNLS_SUCCESS;
+    }
+    return SUNLinSolSetup_KLU(c->klu, M);
 }
+/* strict = 1: the next setups refuse near-singular matrices (sls_setup) */
+static void sls_set_strict(SUNLinearSolver S, int strict) { ((scaled_ls *)S->content)->strict = strict; }
 static int sls_solve(SUNLinearSolver S, SUNMatrix A, N_Vector x, N_Vector b, sunrealtype tol) {
     scaled_ls *c = S->content;
     sunindextype n = N_VGetLength(x);
@@ -475,7 +494,12 @@ static int fixed_attempt(edl_sim *s, double h, int fresh) {
     if (st) return -1;
     if (fixed_jacobian(s, h, f0, fresh)) return -1;
     SUNMatScaleAddI(-(g * h), s->A); /* M = I - g h W */
-    if (SUNLinSolSetup(s->LS, s->A)) return -1;
+    /* a near-singular M from a partly aged W: retaken with a fresh one
+     * (fixed_step) rather than refactorised with new pivots (allocations) */
+    sls_set_strict(s->LS, s->fjac && !fresh);
+    st = SUNLinSolSetup(s->LS, s->A);
+    sls_set_strict(s->LS, 0);
+    if (st) return -1;
     s->st.lin_setups++;
     s->st.klu_factorizations++;
     double *b = N_VGetArrayPointer(s->bv), *k1 = s->k1, *k2 = s->k2;
