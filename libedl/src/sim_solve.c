@@ -411,9 +411,15 @@ static int check_rows_upto(edl_sim *s, double t) {
  * changes 300-fold within a few ms near zero pressure drop) make such a W
  * within 2..8 steps: a plain round unstable in 0.02 s from the model's
  * states and at WHTC 37.3 s warm (R = 8), its amplification's spectral
- * radius 1.3..4.8 against 1.0 with the fresh J.  Measured with R = 8,
- * truck13l WHTC 31..91 s warm: 5 retries in 60 000 steps. */
-#define FIX_HOT 0.03
+ * radius 1.3..4.8 against 1.0 with the fresh J.
+ * FIX_HOT trades accuracy for cost (truck13l, R = 8, WHTC 31..91 s warm /
+ * 1..61 s from the steady state; error vs CVODE rtol 1e-8, p99 / max of the
+ * bench metric; R = 1: 3.66 M RHS, 0.016 % / 0.037 %):
+ *   0.03:  1.70 M RHS, 0.37 % / 8.0 % (p_pt: 81 Pa on a 113 Pa range)
+ *   0.01:  2.09 M RHS, 0.11 % / 0.41 %
+ *   0.003: 2.41 M RHS, 0.016 % / 0.10 %
+ * retries 1..6 in 60 000 steps in each. */
+#define FIX_HOT 0.01
 #define FIX_EST_LO 1e-4 /* R = 1 runs: p99.9 of the stage difference 8e-5 */
 #define FIX_EST_HI 1e-2 /* R = 1: never above 1.7e-2 in 60 s of WHTC */
 #define FIX_PICKS 3
