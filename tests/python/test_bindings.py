@@ -71,7 +71,7 @@ def test_edl_lib_is_honoured(tmp_path):
 
 # ---- struct layouts against the headers --------------------------------------------------------------
 STRUCTS = {  # C type: (ctypes class, fields)
-    "edl_sim_options": (_lib.SimOptions, ["rtol", "atol", "fixed_step", "max_step", "init"]),
+    "edl_sim_options": (_lib.SimOptions, [f for f, _ in _lib.SimOptions._fields_]),
     "edl_sim_stats": (_lib.SimStats, [f for f, _ in _lib.SimStats._fields_]),
     "edl_log": (_lib.Log, ["fn", "user", "nerrors"]),
     "edl_port_desc": (_lib.PortDesc, ["symbol", "kind", "role", "flags", "description"]),
@@ -225,6 +225,22 @@ def test_step_wise_cosimulation_matches_a_run(blowdown):
         sim.step(0.1, {"u_nope": 1.0})
     with pytest.raises(ValueError, match="not finite"):
         sim.step(0.1, {"u_area": float("nan")})
+
+
+def test_fixed_step_jacobian_refresh_option(blowdown):
+    m = edl.Model(blowdown)
+    cyc = {"time": [0.0, 1.0], "u_area": [0.6, 0.6]}
+    r1 = m.run(cyc, dt_out=0.1, init="given", fixed_step=1e-3)
+    r8 = m.run(cyc, dt_out=0.1, init="given", fixed_step=1e-3, jac_refresh_steps=8)
+    for c in ("p_a", "p_b"):
+        assert np.allclose(r8[c], r1[c], rtol=1e-3, atol=0), c
+    sim = m.simulate(init="given", fixed_step=1e-3, jac_refresh_steps=8)
+    assert sim.options["jac_refresh_steps"] == 8 and m.simulate().options["jac_refresh_steps"] == 1
+    sim.initialize({"u_area": 0.6})
+    sim.step(0.1, {"u_area": 0.6})
+    assert sim.stats["steps"] == 100 and "fixed_retries" in sim.stats
+    with pytest.raises(ValueError, match="jac_refresh_steps"):
+        m.simulate(jac_refresh_steps=0)
 
 
 @pytest.mark.skipif(not WE2011.exists(), reason="we2011 model missing")
