@@ -31,24 +31,7 @@
 #include "edl/sim.h"
 
 /* ---- allocation counter ---------------------------------------------------- */
-extern void *__libc_malloc(size_t);
-extern void *__libc_calloc(size_t, size_t);
-extern void *__libc_realloc(void *, size_t);
-extern void __libc_free(void *);
-extern void *__libc_memalign(size_t, size_t);
-static volatile int alloc_armed;
-static long alloc_count;
-void *malloc(size_t n) { if (alloc_armed) alloc_count++; return __libc_malloc(n); }
-void *calloc(size_t a, size_t b) { if (alloc_armed) alloc_count++; return __libc_calloc(a, b); }
-void *realloc(void *p, size_t n) { if (alloc_armed) alloc_count++; return __libc_realloc(p, n); }
-void free(void *p) { __libc_free(p); }
-int posix_memalign(void **p, size_t al, size_t n) {
-    if (alloc_armed) alloc_count++;
-    *p = __libc_memalign(al, n);
-    return *p ? 0 : 12;
-}
-void *aligned_alloc(size_t al, size_t n) { if (alloc_armed) alloc_count++; return __libc_memalign(al, n); }
-void *memalign(size_t al, size_t n) { if (alloc_armed) alloc_count++; return __libc_memalign(al, n); }
+#include "../tests/c/alloc_count.h"
 
 /* ---- clocks ------------------------------------------------------------------ */
 static double clk(clockid_t id) {

@@ -4,7 +4,7 @@
 .PHONY: bench-build
 BENCH_RUN := $(BUILD)/bench/bench_run
 
-$(BENCH_RUN): bench/bench_run.c $(LIBEDL) $(CORE_HDR)
+$(BENCH_RUN): bench/bench_run.c tests/c/alloc_count.h $(LIBEDL) $(CORE_HDR)
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS) -o $@ $< -L$(BUILD)/lib -ledl -Wl,-rpath,'$$ORIGIN/../lib' -lm
 

@@ -14,29 +14,7 @@
 #include "check.h"
 #include "edl/sim.h"
 
-#if defined(__SANITIZE_ADDRESS__)
-#define COUNT_ALLOCS 0
-#else
-#define COUNT_ALLOCS 1
-extern void *__libc_malloc(size_t);
-extern void *__libc_calloc(size_t, size_t);
-extern void *__libc_realloc(void *, size_t);
-extern void __libc_free(void *);
-extern void *__libc_memalign(size_t, size_t);
-static volatile int alloc_armed;
-static long alloc_count;
-void *malloc(size_t n) { if (alloc_armed) alloc_count++; return __libc_malloc(n); }
-void *calloc(size_t a, size_t b) { if (alloc_armed) alloc_count++; return __libc_calloc(a, b); }
-void *realloc(void *p, size_t n) { if (alloc_armed) alloc_count++; return __libc_realloc(p, n); }
-void free(void *p) { __libc_free(p); }
-int posix_memalign(void **p, size_t al, size_t n) {
-    if (alloc_armed) alloc_count++;
-    *p = __libc_memalign(al, n);
-    return *p ? 0 : 12;
-}
-void *aligned_alloc(size_t al, size_t n) { if (alloc_armed) alloc_count++; return __libc_memalign(al, n); }
-void *memalign(size_t al, size_t n) { if (alloc_armed) alloc_count++; return __libc_memalign(al, n); }
-#endif
+#include "alloc_count.h"
 
 static const char *chain =
     "components:\n"
@@ -74,16 +52,16 @@ static rows run_fixed(const edl_model *m, edl_log *log, int R, edl_sim_stats *st
     if (ok) keep(&r, 0.0, edl_sim_outputs(s), NY);
     *allocs = 0;
     for (int k = 1; ok && k <= 1000; k++) {
-#if COUNT_ALLOCS
+#if ALLOC_COUNTING
         alloc_armed = k > 1; /* the first step sets the solver up */
 #endif
         ok = edl_sim_advance(s, k * 1e-3) == 0;
-#if COUNT_ALLOCS
+#if ALLOC_COUNTING
         alloc_armed = 0;
 #endif
         if (ok && k % 10 == 0) keep(&r, k * 1e-3, edl_sim_outputs(s), NY);
     }
-#if COUNT_ALLOCS
+#if ALLOC_COUNTING
     *allocs = alloc_count;
     alloc_count = 0;
 #endif
@@ -142,7 +120,7 @@ int main(void) {
     CHECK(st1.fixed_retries == 0, "R = 1 takes no step twice (%ld)", st1.fixed_retries);
     CHECK(st8.fixed_retries <= 10, "R = 8: few steps taken again (%ld of 1000)", st8.fixed_retries);
     CHECK(!memcmp(&r8, &r8b, sizeof r8) && st8.rhs_evals == st8b.rhs_evals, "two R = 8 runs identical bit for bit");
-#if COUNT_ALLOCS
+#if ALLOC_COUNTING
     CHECK(al1 == 0 && al4 == 0 && al8 == 0, "no allocation within a step (%ld %ld %ld)", al1, al4, al8);
 #endif
     edl_model_free(m);
