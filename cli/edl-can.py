@@ -79,6 +79,14 @@ def main(argv=None):
     ap.add_argument("--status-interval", type=float, default=0, help="print a status line every S wall seconds")
     ap.add_argument("--rt-priority", type=int, default=0,
                     help="run with SCHED_FIFO at this priority (1-99; needs root or CAP_SYS_NICE)")
+    sv = ap.add_argument_group("solver (edl.Simulation options; default: CVODE at rtol 1e-6)")
+    sv.add_argument("--fixed-step", type=float, metavar="H", help="fixed-step mode with this step [s] (e.g. 0.001)")
+    sv.add_argument("--jac-refresh-steps", type=int, metavar="R",
+                    help="fixed step: the Jacobian refreshed over R steps (cheaper steps, default 1)")
+    sv.add_argument("--rtol", type=float, help="CVODE relative tolerance")
+    sv.add_argument("--atol", type=float, help="CVODE absolute tolerance, a fraction of each state's nominal")
+    sv.add_argument("--error-norm", choices=("rms", "max"), help="CVODE error norm")
+    sv.add_argument("--max-order", type=int, metavar="Q", help="highest BDF order, 1..5")
     ap.add_argument("-v", "--verbose", action="store_true")
     ap.add_argument("-q", "--quiet", action="store_true")
     a = ap.parse_args(argv)
@@ -108,9 +116,11 @@ def main(argv=None):
         return fail(f"cannot open {a.interface} bus '{a.channel}': {e}")
     try:
         try:
+            solver = {k: getattr(a, k) for k in ("fixed_step", "jac_refresh_steps", "rtol", "atol", "error_norm",
+                                                 "max_order") if getattr(a, k) is not None}
             br = Bridge(bus, a.profile, model=a.model, dbc=a.dbc, mode=a.mode, speed=a.speed, initial=initial,
                         command_timeout=a.timeout, rates=rates, log_file=a.log, results_file=a.results,
-                        record=False)
+                        record=False, sim_options=solver)
         except (EdlError, BridgeError, ValueError, OSError) as e:
             return fail(str(e))
 

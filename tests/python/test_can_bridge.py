@@ -420,6 +420,13 @@ def test_edl_can_cli_runs_and_reports(tmp_path):
     assert s["counters"]["ticks"] == 100 and s["timing"]["EEC1"]["nominal_ms"] == pytest.approx(2.0)
     rows = (tmp_path / "r.csv").read_text().splitlines()
     assert rows[0].startswith("time,n_e,") and len(rows) == 102
+    # the HIL solver: fixed 1 ms steps, the Jacobian spread over 4 of them
+    p = run_tool("edl-can", "--interface", "virtual", "--channel", f"cli2-{os.getpid()}", "--duration", 0.5,
+                 "--speed", 5, "--status-json", st, "--fixed-step", 0.001, "--jac-refresh-steps", 4, timeout=120)
+    assert p.returncode == 0, p.stderr
+    s = json.loads(st.read_text())
+    assert s["solver"]["fixed_step"] == 0.001 and s["solver"]["jac_refresh_steps"] == 4
+    assert s["counters"]["ticks"] == 50
     bad = run_tool("edl-can", "--interface", "virtual", "--profile", "nonesuch", timeout=120)
     assert bad.returncode == 1 and "unknown profile 'nonesuch'" in bad.stderr
     bad = run_tool("edl-can", "--interface", "no_such_interface", timeout=120)

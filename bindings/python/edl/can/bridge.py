@@ -716,4 +716,5 @@ class Bridge:
                 "inputs": dict(self.inputs), "counters": dict(self.counters),
                 "not_available": {g.name: g.na for g in self.tx if g.na},
                 "error": str(self._error) if self._error else None,
+                "solver": dict(self.sim.options),
             }
