@@ -607,8 +607,21 @@ static double lin_T_from_h(const edl_medium *m, double h, const double *Y) {
  * on the lowest piece (between consecutive T_mid) whose top reaches h, so
  * that T_from_h(h(T_mid)) = T_mid.  Inside a piece h is smooth.
  */
+/* The mixture's NASA-7 coefficients sum_i Y_i R_i a_i,k (k = 0..5) on the
+ * piece whose top is T_top (species with T_mid >= T_top on their low set):
+ * there h and cp of the mixture are single polynomials (nasa_h_R, nasa_cp_R
+ * of these coefficients), a fifth of nasa_mix's work an evaluation. */
+static void nasa_mix_coef(const edl_medium *m, const double *Y, double T_top, double c[6]) {
+    for (int k = 0; k < 6; k++) c[k] = 0.0;
+    for (int i = 0; i < EDL_NMAIN; i++) {
+        const nasa_species *s = &m->sp[i];
+        const double *a = s->T_mid >= T_top ? s->lo : s->hi, w = Y[i] * s->R;
+        for (int k = 0; k < 6; k++) c[k] += w * a[k];
+    }
+}
+
 static double nasa_T_from_h(const edl_medium *m, double h, const double *Y, double T) {
-    double lo = 0.0, hi = HUGE_VAL; /* bracket: h(lo) < h <= h(hi) */
+    double lo = 0.0, hi = HUGE_VAL, c[6]; /* bracket: h(lo) < h <= h(hi) */
     int hi_known = 0, j, it;
     for (j = 0; j < m->ntmid; j++) {
         double hm;
@@ -620,10 +633,9 @@ static double nasa_T_from_h(const edl_medium *m, double h, const double *Y, doub
         lo = m->tmid[j];
     }
     if (!(T > lo && T <= hi)) T = hi < HUGE_VAL ? (lo > 0 ? 0.5 * (lo + hi) : hi) : 1.25 * lo;
+    nasa_mix_coef(m, Y, hi, c); /* the iterates stay in (lo, hi]: one piece */
     for (it = 0; it < NEWTON_MAXIT; it++) {
-        double f, cp, dT, Tn;
-        nasa_mix(m, Y, T, &f, &cp);
-        f -= h;
+        double f = nasa_h_R(c, T) - h, cp = nasa_cp_R(c, T), dT, Tn;
         if (f == 0) return T;
         if (f > 0) {
             hi = T;
