@@ -30,6 +30,13 @@ static double host_gas_T_from_h(void *ctx, double h, const double *X, double T_g
     return edl_medium_T_from_h(((edl_hostctx *)ctx)->medium, h, X, T_guess);
 }
 
+static double host_gas_T_from_u(void *ctx, double u, const double *X, double T_guess, edl_gas_props *props) {
+    const edl_medium *m = ((edl_hostctx *)ctx)->medium;
+    double T = edl_medium_T_from_u(m, u, X, T_guess);
+    if (props) edl_medium_props(m, T, X, props);
+    return T;
+}
+
 static double host_gas_s(void *ctx, double T, double p, const double *X) {
     return edl_medium_s(((edl_hostctx *)ctx)->medium, T, p, X);
 }
@@ -82,7 +89,7 @@ const edl_host_t edl_host_table = {
     sizeof(edl_host_t), EDL_ABI_MAJOR, EDL_ABI_MINOR,
     host_log, host_gas_props, host_gas_T_from_h, host_gas_s,
     host_table_load, edl_table_dims, edl_table_eval1, edl_table_eval2,
-    host_alloc, host_free, host_table_extent,
+    host_alloc, host_free, host_table_extent, host_gas_T_from_u,
 };
 
 void edl_hostctx_init(edl_hostctx *c, const char *name, const char *file, int line,

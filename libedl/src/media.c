@@ -569,31 +569,36 @@ void edl_medium_props(const edl_medium *m, double T, const double *X, edl_gas_pr
 
 /* LINEAR_CP: locate the segment by the mixture h at the nodes (bisection
  * over the nodes; h increases with T since cp > 0), then the quadratic. */
-static double lin_T_from_h(const edl_medium *m, double h, const double *Y) {
+/* T with h(T) - Rs T = e (Rs = 0: T from h; Rs = R: T from u = h - R T);
+ * cp - Rs > 0, so e(T) is increasing. */
+static double lin_T_from_e(const edl_medium *m, double e, const double *Y, double Rs) {
     const double Tmax = LIN_T0 + (LIN_N - 1) * LIN_DT;
-    double H, c0 = 0.0, c1 = 0.0, d, disc;
+    double E, c0 = 0.0, c1 = 0.0, d, disc;
     int lo = 0, hi = LIN_N - 1, i;
-    H = lin_node_h(m, Y, 0);
-    if (!(h >= H)) { /* below the grid: constant cp (NaN h falls here) */
+#define NODE_E(k) (lin_node_h(m, Y, k) - Rs * (LIN_T0 + (k) * LIN_DT))
+    E = NODE_E(0);
+    if (!(e >= E)) { /* below the grid: constant cp (NaN e falls here) */
         for (i = 0; i < EDL_NMAIN; i++) c0 += Y[i] * m->cp[i][0];
-        return LIN_T0 + (h - H) / c0;
+        return LIN_T0 + (e - E) / (c0 - Rs);
     }
-    H = lin_node_h(m, Y, LIN_N - 1);
-    if (h >= H) { /* above the grid: constant cp */
+    E = NODE_E(LIN_N - 1);
+    if (e >= E) { /* above the grid: constant cp */
         for (i = 0; i < EDL_NMAIN; i++) c0 += Y[i] * m->cp[i][LIN_N - 1];
-        return Tmax + (h - H) / c0;
+        return Tmax + (e - E) / (c0 - Rs);
     }
-    while (hi - lo > 1) { /* invariant: h(node lo) <= h < h(node hi) */
+    while (hi - lo > 1) { /* invariant: e(node lo) <= e < e(node hi) */
         int mid = (lo + hi) / 2;
-        if (lin_node_h(m, Y, mid) <= h) lo = mid;
+        if (NODE_E(mid) <= e) lo = mid;
         else hi = mid;
     }
     for (i = 0; i < EDL_NMAIN; i++) {
         c0 += Y[i] * m->cp[i][lo];
         c1 += Y[i] * m->sl[i][lo];
     }
-    d = h - lin_node_h(m, Y, lo);
-    /* c1/2 t^2 + c0 t - d = 0; c0^2 + 2 c1 d = cp(T)^2 >= 0 on the segment */
+    c0 -= Rs;
+    d = e - NODE_E(lo);
+#undef NODE_E
+    /* c1/2 t^2 + c0 t - d = 0; c0^2 + 2 c1 d = (cp(T) - Rs)^2 >= 0 on the segment */
     disc = c0 * c0 + 2.0 * c1 * d;
     if (disc < 0) disc = 0;
     return LIN_T0 + lo * LIN_DT + 2.0 * d / (c0 + sqrt(disc));
@@ -605,7 +610,8 @@ static double lin_T_from_h(const edl_medium *m, double h, const double *Y) {
  * (N2: -0.19 J/kg at 1000 K) and some h have two solutions within ~2e-4 K.
  * Following the "T_mid uses the low set" convention, the solution is sought
  * on the lowest piece (between consecutive T_mid) whose top reaches h, so
- * that T_from_h(h(T_mid)) = T_mid.  Inside a piece h is smooth.
+ * that T_from_h(h(T_mid)) = T_mid.  Inside a piece h is smooth.  The same
+ * for u = h - R T (T from u, cv = cp - R > 0).
  */
 /* The mixture's NASA-7 coefficients sum_i Y_i R_i a_i,k (k = 0..5) on the
  * piece whose top is T_top (species with T_mid >= T_top on their low set):
@@ -620,13 +626,14 @@ static void nasa_mix_coef(const edl_medium *m, const double *Y, double T_top, do
     }
 }
 
-static double nasa_T_from_h(const edl_medium *m, double h, const double *Y, double T) {
-    double lo = 0.0, hi = HUGE_VAL, c[6]; /* bracket: h(lo) < h <= h(hi) */
+/* T with h(T) - Rs T = e (Rs = 0: T from h; Rs = R: T from u = h - R T). */
+static double nasa_T_from_e(const edl_medium *m, double e, const double *Y, double T, double Rs) {
+    double lo = 0.0, hi = HUGE_VAL, c[6]; /* bracket: e(lo) < e <= e(hi) */
     int hi_known = 0, j, it;
     for (j = 0; j < m->ntmid; j++) {
         double hm;
         nasa_mix(m, Y, m->tmid[j], &hm, NULL);
-        if (h <= hm) {
+        if (e <= hm - Rs * m->tmid[j]) {
             hi = m->tmid[j];
             break;
         }
@@ -635,7 +642,7 @@ static double nasa_T_from_h(const edl_medium *m, double h, const double *Y, doub
     if (!(T > lo && T <= hi)) T = hi < HUGE_VAL ? (lo > 0 ? 0.5 * (lo + hi) : hi) : 1.25 * lo;
     nasa_mix_coef(m, Y, hi, c); /* the iterates stay in (lo, hi]: one piece */
     for (it = 0; it < NEWTON_MAXIT; it++) {
-        double f = nasa_h_R(c, T) - h, cp = nasa_cp_R(c, T), dT, Tn;
+        double f = nasa_h_R(c, T) - Rs * T - e, cp = nasa_cp_R(c, T) - Rs, dT, Tn;
         if (f == 0) return T;
         if (f > 0) {
             hi = T;
@@ -662,8 +669,17 @@ double edl_medium_T_from_h(const edl_medium *m, double h, const double *X, doubl
     double Y[EDL_NMAIN];
     main_fractions(X, Y);
     if (!(h == h) || !(Y[0] == Y[0])) return NAN; /* NaN h, or no main species */
-    if (m->kind == EDL_MEDIUM_LINEAR_CP) return lin_T_from_h(m, h, Y);
-    return nasa_T_from_h(m, h, Y, T_guess > 0 ? T_guess : 600.0);
+    if (m->kind == EDL_MEDIUM_LINEAR_CP) return lin_T_from_e(m, h, Y, 0.0);
+    return nasa_T_from_e(m, h, Y, T_guess > 0 ? T_guess : 600.0, 0.0);
+}
+
+double edl_medium_T_from_u(const edl_medium *m, double u, const double *X, double T_guess) {
+    double Y[EDL_NMAIN];
+    main_fractions(X, Y);
+    if (!(u == u) || !(Y[0] == Y[0])) return NAN;
+    double R = mix_R(m, Y);
+    if (m->kind == EDL_MEDIUM_LINEAR_CP) return lin_T_from_e(m, u, Y, R);
+    return nasa_T_from_e(m, u, Y, T_guess > 0 ? T_guess : 600.0, R);
 }
 
 /* ---- presets ----------------------------------------------------------------------- */

@@ -1,5 +1,4 @@
 /* volume_core.c — the shared mass/energy balance of the volume components. */
-#include <float.h>
 #include <math.h>
 #include <string.h>
 #include "edl/gasmix.h"
@@ -34,30 +33,10 @@ edl_status vol_core_thermo(const vol_core *c, const double *x, vol_thermo *th) {
     if (!(m > 0.0) || !isfinite(m) || !isfinite(x[VOL_U])) return EDL_DISCARD;
     for (int i = 0; i < EDL_NSPECIES; i++) th->X[i] = x[i] / m;
     double u = x[VOL_U] / m;
-    /* Newton on f(T) = h(T) - R T - u, f' = cp - R = cv, started from the
-     * linearisation about the initial temperature (a constant, near where
-     * the volume runs: T stays a pure function of x, in 2-3 iterations).
-     * After the step below 1e-12 T the properties are evaluated once more at
-     * the final T, unless that step was at rounding level: T and the
-     * properties are then exact to rounding, smooth in x (the FD Jacobian
-     * differences them at 1e-10 of a state). */
-    edl_gas_props *pr = &th->pr;
-    double T0 = c->T_init;
-    c->host->gas_props(c->ctx, T0, th->X, pr);
-    double T = T0 + (u - (pr->h - pr->R * T0)) / (pr->cp - pr->R);
-    int converged = 0;
-    for (int k = 0; k < 50 && !converged; k++) {
-        if (!(T > T_MIN && T < T_MAX)) return EDL_DISCARD;
-        c->host->gas_props(c->ctx, T, th->X, pr);
-        double dT = (pr->h - pr->R * T - u) / (pr->cp - pr->R);
-        converged = fabs(dT) <= 1e-12 * T;
-        if (converged && fabs(dT) > 4.0 * DBL_EPSILON * T) {
-            T -= dT;
-            c->host->gas_props(c->ctx, T, th->X, pr);
-        } else if (!converged)
-            T -= dT;
-    }
-    if (!converged || !(T > T_MIN && T < T_MAX)) return EDL_DISCARD;
+    /* T from u = h(T) - R T by the host's medium (ABI 1.2), started near the
+     * volume's initial temperature; with the properties there */
+    double T = c->host->gas_T_from_u(c->ctx, u, th->X, c->T_init, &th->pr);
+    if (!(T > T_MIN && T < T_MAX)) return EDL_DISCARD;
     th->m = m;
     th->T = T;
     th->rho = m / c->V;

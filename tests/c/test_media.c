@@ -262,6 +262,21 @@ static void test_T_from_h(const edl_medium *m, const double *X, const char *what
     printf("info: %s T_from_h round trip 250..2000 K: max rel error %.2e\n", what, emax);
 }
 
+/* T from u = h - R T: the round trip, from far guesses too, and beyond the
+ * LINEAR_CP grid and the NASA ranges' joints. */
+static void test_T_from_u(const edl_medium *m, const double *X, const char *what) {
+    double T, emax = 0, R = edl_medium_R(m, X);
+    for (T = 150; T <= 3500; T += 0.7) {
+        double u = edl_medium_h(m, T, X) - R * T;
+        double T1 = edl_medium_T_from_u(m, u, X, 0.0), T2 = edl_medium_T_from_u(m, u, X, 3000.0);
+        CHECK(rel_err(T1, T, 0) <= 1e-11 && rel_err(T2, T, 0) <= 1e-11, "%s: T_from_u(u(%g)) = %.15g / %.15g", what,
+              T, T1, T2);
+        emax = maxd(emax, maxd(rel_err(T1, T, 0), rel_err(T2, T, 0)));
+    }
+    CHECK(isnan(edl_medium_T_from_u(m, NAN, X, 0.0)), "%s: T_from_u(NaN) is NaN", what);
+    printf("info: %s T_from_u round trip 150..3500 K: max rel error %.2e\n", what, emax);
+}
+
 /* The two NASA sets of N2 do not join exactly at T_mid = 1000 K (h jumps by
  * -0.19 J/kg), so h(T) is not monotonic within ~1.6e-4 K above 1000 K; the
  * inversion must return T_mid for h(T_mid) (low set, Cantera's rule) and be
@@ -416,6 +431,10 @@ int main(void) {
     test_T_from_h(nasa, Xexh, "NASA7 exhaust");
     test_T_from_h(lin, Xair, "LINEAR_CP air");
     test_T_from_h(lin, Xexh, "LINEAR_CP exhaust");
+    test_T_from_u(nasa, Xair, "NASA7 air");
+    test_T_from_u(nasa, Xexh, "NASA7 exhaust");
+    test_T_from_u(lin, Xair, "LINEAR_CP air");
+    test_T_from_u(lin, Xexh, "LINEAR_CP exhaust");
     test_T_mid(nasa);
     test_T_mid(lin);
     test_traces(nasa, Xair, "NASA7 air");

@@ -2,6 +2,7 @@
  * descriptor are refused with one line naming the file and the reason,
  * and loading goes on with the others. */
 #include "check.h"
+#include "edl/plugin.h"
 #include "edl/registry.h"
 
 static char msgs[16][600];
@@ -22,7 +23,9 @@ int main(void) {
     int bad = edl_registry_load_dir(r, "build/test-plugins");
     CHECK(edl_registry_find(r, "test.good_decay") != NULL, "the valid plugin was loaded");
     CHECK(edl_registry_find(r, "test.fault_nan") != NULL, "fault_nan loaded");
-    CHECK(find_msg("abi_major2.so", "built for EDL ABI 2.0, this host speaks 1.1"), "major refused: %s", msgs[0]);
+    char speaks[64];
+    snprintf(speaks, sizeof speaks, "built for EDL ABI 2.0, this host speaks %d.%d", EDL_ABI_MAJOR, EDL_ABI_MINOR);
+    CHECK(find_msg("abi_major2.so", speaks), "major refused: %s", msgs[0]);
     CHECK(find_msg("abi_newer_minor.so", "built for EDL ABI 1.99"), "newer minor refused");
     CHECK(find_msg("missing_symbol.so", "missing symbol 'edl_plugin_entry'"), "missing symbol refused");
     CHECK(find_msg("bad_unit.so", "parameter 'tau' has no unit"), "missing unit refused");

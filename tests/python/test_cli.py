@@ -3,6 +3,7 @@ exit, a failed run keeps its results, plugins are found and documented."""
 import csv
 import json
 import math
+import re
 import subprocess
 from pathlib import Path
 
@@ -161,7 +162,8 @@ def test_discard_makes_solver_retry(tmp_path):
 def test_other_abi_is_refused_with_one_line():
     p = run_tool("edl-inspect", "--list", env={"EDL_PLUGIN_PATH": str(BUILD / "test-plugins")})
     lines = [l for l in p.stderr.splitlines() if "abi_major2.so" in l]
-    assert len(lines) == 1 and "built for EDL ABI 2.0, this host speaks 1.1" in lines[0]
+    minor = re.search(r"#define EDL_ABI_MINOR (\d+)", (ROOT / "libedl/include/edl/plugin.h").read_text()).group(1)
+    assert len(lines) == 1 and f"built for EDL ABI 2.0, this host speaks 1.{minor}" in lines[0]
     assert "test.good_decay" in p.stdout  # loading went on
 
 

@@ -65,6 +65,9 @@ void edl_medium_props(const edl_medium *m, double T, const double *X, edl_gas_pr
 /* Temperature with h(T, X) = h.  LINEAR_CP: explicit.  NASA7: Newton from
  * T_guess (<= 0: 600 K), converged to 1e-12 relative. */
 double edl_medium_T_from_h(const edl_medium *m, double h, const double *X, double T_guess);
+/* Temperature with u(T, X) = h(T, X) - R T = u (specific internal energy, the
+ * state of a gas volume); as T_from_h (LINEAR_CP explicit, NASA7 Newton). */
+double edl_medium_T_from_u(const edl_medium *m, double u, const double *X, double T_guess);
 
 /* Presets.  Air: dry air by mole N2 .7808, O2 .2095, Ar .0093, CO2 .0004.
  * Exhaust: complete combustion of a CH_y fuel (y = H/C) in that air at

@@ -39,7 +39,7 @@ extern "C" {
 /* ABI version.  A host refuses a plugin of another major, or of a newer
  * minor than its own.  Minor increments only add fields at struct ends. */
 #define EDL_ABI_MAJOR 1
-#define EDL_ABI_MINOR 1
+#define EDL_ABI_MINOR 2
 
 /* ---- status codes (FMI 3) -------------------------------------------- */
 typedef enum {
@@ -296,6 +296,12 @@ struct edl_host {
     /* ABI 1.1: axis and value ranges of a table (e.g. to report leaving a
      * map or to refuse values outside physical bounds).  Thread-safe. */
     void (*table_extent)(const edl_table *t, edl_table_extent *out);
+
+    /* ABI 1.2: temperature with h(T, X) - R(X) T = u [J/kg] (a volume's
+     * specific internal energy), the properties there into *props (may be
+     * NULL); T_guess <= 0: 600 K.  Converged to rounding, a function of
+     * (u, X) only.  Thread-safe, no allocation. */
+    double (*gas_T_from_u)(void *host_ctx, double u, const double *X, double T_guess, edl_gas_props *props);
 };
 
 /* ---- extension org.edl.dependencies/1 ---------------------------------
