@@ -29,7 +29,10 @@ void edl__inputs_at(edl_sim *s, double t) {
         if (w < 0) w = 0;
         if (w > 1) w = 1;
     }
-    int rh = s->hold_pin >= 0 ? s->hold_pin : nr >= 2 && tt[r + 1] <= t ? r + 1 : r;
+    /* a held input's row: the pinned one, else the last at or before t to
+     * rounding (as the solver's stops: fixed steps reach a row as a sum of
+     * steps, a few ulp off) */
+    int rh = s->hold_pin >= 0 ? s->hold_pin : nr >= 2 && tt[r + 1] <= t + 1e-13 * (1.0 + fabs(t)) ? r + 1 : r;
     for (int i = 0; i < s->m->ninputs; i++) {
         int col = s->in_col[i];
         if (col < 0) continue;

@@ -675,7 +675,11 @@ static int integrate(edl_sim *s, double t_end, out_ctl *oc, volatile int *stop_f
     if (s->o.fixed_step > 0) {
         double h = s->o.fixed_step;
         while (s->t < t_end - 1e-12 * (fabs(t_end) + 1)) {
-            double hh = fmin(h, t_end - s->t);
+            double hh = fmin(h, t_end - s->t), bp = next_breakpoint(s, s->t);
+            /* a step ending within rounding of a cycle row ends on it exactly
+             * (bp - t is exact there), so the sum of steps does not drift off
+             * the rows where held inputs change */
+            if (bp < INFINITY && fabs(s->t + hh - bp) <= 1e-6 * h) hh = bp - s->t;
             if (check_rows_upto(s, s->t + hh)) { rc = -1; break; }
             s->hold_pin = hold_row_at(s, s->t);
             if (fixed_step(s, hh)) { edl__fail_message(s, "fixed-step integration failed"); rc = -1; break; }

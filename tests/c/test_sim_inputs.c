@@ -1,13 +1,14 @@
 /* test_sim_inputs — how cycle columns reach the components between rows:
  * `interpolation: linear` (default) and `interpolation: hold` (the row's
  * value until the next row, as a 0/1 flag per second of a test cycle).
- * Two integrators fed by the same column u = 1, 3, 3, 0, 2 at t = 0..4 s:
+ * Two integrators fed by the same column u = 1, 3, 3, 0, 2 at 5 rows 1 s apart:
  * held, the integral at 4 s is the sum 7 (rectangles); linear, 7.5
  * (trapezoids).  Exact for both solvers: CVODE at tight tolerance, and the
  * fixed-step ROS2, whose last stage of a step ending on a row must still see
  * the held value of the step's own segment (it integrates a constant
  * exactly, so a step that saw the next row's value would be off by h/2 times
- * the jump).  Rows at a cycle row show that row's held value. */
+ * the jump), also with 1 ms steps, whose sum reaches a row only to rounding.
+ * Rows at a cycle row show that row's held value. */
 #include "check.h"
 #include "edl/csv.h"
 #include "edl/model.h"
@@ -25,7 +26,9 @@ static const char *model_text =
     "  y_hold: held.y_out\n"
     "  y_lin: lin.y_out\n"
     "  u_seen: held.u\n";
-static const char *cycle_text = "time,u_hold,u_lin\n0,1,1\n1,3,3\n2,3,3\n3,0,0\n4,2,2\n";
+/* rows at T0 + 0..4 s: late in a cycle, where a sum of 1 ms steps is off a row by more than at 0 */
+#define T0 31.0
+static const char *cycle_text = "time,u_hold,u_lin\n31,1,1\n32,3,3\n33,3,3\n34,0,0\n35,2,2\n";
 
 typedef struct { double t[64], y_hold[64], y_lin[64], u[64]; int n; } rows;
 static int take(void *user, double t, const double *y, int ny) {
@@ -39,7 +42,7 @@ static int take(void *user, double t, const double *y, int ny) {
 
 static double at(const rows *r, const double *v, double t) {
     for (int i = 0; i < r->n; i++)
-        if (fabs(r->t[i] - t) < 1e-9) return v[i];
+        if (fabs(r->t[i] - t) < 1e-6) return v[i];
     return NAN;
 }
 
@@ -50,18 +53,18 @@ static void run(edl_model *m, edl_csv *c, edl_log *log, double fixed_step, const
     o.rtol = o.atol = 1e-10;
     o.fixed_step = fixed_step;
     edl_sim *s = edl_sim_create(m, &o, log);
-    CHECK(s && edl_sim_bind_cycle(s, c) == 0 && edl_sim_initialize(s, 0.0) == 0, "%s: starts", what);
+    CHECK(s && edl_sim_bind_cycle(s, c) == 0 && edl_sim_initialize(s, T0) == 0, "%s: starts", what);
     if (!s) return;
     rows r = {0};
-    CHECK(edl_sim_run(s, 0.1, 4.0, take, &r, NULL) == 0, "%s: runs", what);
+    CHECK(edl_sim_run(s, 0.1, T0 + 4.0, take, &r, NULL) == 0, "%s: runs", what);
     CHECK(r.n == 41, "%s: 41 rows (%d)", what, r.n);
-    CHECK_REL(at(&r, r.y_hold, 4.0), 7.0, 1e-9, 1.0);
-    CHECK_REL(at(&r, r.y_lin, 4.0), 7.5, 1e-9, 1.0);
-    CHECK_REL(at(&r, r.y_hold, 1.0), 1.0, 1e-9, 1.0);
-    CHECK_REL(at(&r, r.y_hold, 3.5), 7.0, 1e-9, 1.0);   /* u = 0 from 3 s */
-    CHECK(at(&r, r.u, 0.9) == 1.0 && at(&r, r.u, 1.0) == 3.0 && at(&r, r.u, 3.0) == 0.0,
-          "%s: the held value at 0.9 / 1.0 / 3.0 s is %g / %g / %g (expected 1 / 3 / 0)", what,
-          at(&r, r.u, 0.9), at(&r, r.u, 1.0), at(&r, r.u, 3.0));
+    CHECK_REL(at(&r, r.y_hold, T0 + 4.0), 7.0, 1e-9, 1.0);
+    CHECK_REL(at(&r, r.y_lin, T0 + 4.0), 7.5, 1e-9, 1.0);
+    CHECK_REL(at(&r, r.y_hold, T0 + 1.0), 1.0, 1e-9, 1.0);
+    CHECK_REL(at(&r, r.y_hold, T0 + 3.5), 7.0, 1e-9, 1.0);   /* u = 0 from row 3 */
+    CHECK(at(&r, r.u, T0 + 0.9) == 1.0 && at(&r, r.u, T0 + 1.0) == 3.0 && at(&r, r.u, T0 + 3.0) == 0.0,
+          "%s: the held value 0.9 / 1.0 / 3.0 s after the first row is %g / %g / %g (expected 1 / 3 / 0)", what,
+          at(&r, r.u, T0 + 0.9), at(&r, r.u, T0 + 1.0), at(&r, r.u, T0 + 3.0));
     edl_sim_free(s);
 }
 
@@ -76,6 +79,9 @@ int main(void) {
     if (m && c) {
         run(m, c, &log, 0.0, "CVODE");
         run(m, c, &log, 0.1, "fixed step 0.1 s");
+        /* 1 ms steps: 3000 of them sum to 3 s only to rounding; the step that
+         * reaches a row must end on it, or the held value changes a step late */
+        run(m, c, &log, 1e-3, "fixed step 1 ms");
     }
     edl_csv_free(c);
     edl_model_free(m);
