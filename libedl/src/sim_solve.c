@@ -418,8 +418,12 @@ static int check_rows_upto(edl_sim *s, double t) {
  *   0.03:  1.70 M RHS, 0.37 % / 8.0 % (p_pt: 81 Pa on a 113 Pa range)
  *   0.01:  2.09 M RHS, 0.11 % / 0.41 %
  *   0.003: 2.41 M RHS, 0.016 % / 0.10 %
- * retries 1..6 in 60 000 steps in each. */
-#define FIX_HOT 0.01
+ * retries 1..6 in 60 000 steps in each.  With the fixed step landing on the
+ * cycle rows (the WHTC's held motoring flag no longer switches a step late)
+ * the warm run's max error at 0.01 is 1.69 % (p_pt), at 0.003 0.037 %
+ * (W_egr; per-step minimum p99.9 231 -> 245 us; we2011 unchanged, 8 us):
+ * 0.003, to stay within the 1 % the fixed step is held to. */
+#define FIX_HOT 0.003
 #define FIX_EST_LO 1e-4 /* R = 1 runs: p99.9 of the stage difference 8e-5 */
 #define FIX_EST_HI 1e-2 /* R = 1: never above 1.7e-2 in 60 s of WHTC */
 #define FIX_PICKS 3
