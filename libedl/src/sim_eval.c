@@ -12,6 +12,14 @@ static void apply_scale(edl_sim *s) {
         s->in_comp[i] = s->m->inputs[i].scale * s->in_val[i] + s->m->inputs[i].offset;
 }
 
+int edl__cycle_row(const edl_sim *s, double t) {
+    const double *tt = edl_csv_col(s->cycle, 0), t_tol = t + 1e-13 * (1.0 + fabs(t));
+    int nr = edl_csv_nrows(s->cycle), r = s->cyc_row < nr ? s->cyc_row : nr - 1;
+    while (r >= 0 && tt[r] > t_tol) r--;
+    while (r + 1 < nr && tt[r + 1] <= t_tol) r++;
+    return r;
+}
+
 void edl__inputs_at(edl_sim *s, double t) {
     const edl_csv *c = s->cycle;
     if (!c) { apply_scale(s); return; }
@@ -29,10 +37,8 @@ void edl__inputs_at(edl_sim *s, double t) {
         if (w < 0) w = 0;
         if (w > 1) w = 1;
     }
-    /* a held input's row: the pinned one, else the last at or before t to
-     * rounding (as the solver's stops: fixed steps reach a row as a sum of
-     * steps, a few ulp off) */
-    int rh = s->hold_pin >= 0 ? s->hold_pin : nr >= 2 && tt[r + 1] <= t + 1e-13 * (1.0 + fabs(t)) ? r + 1 : r;
+    int rh = s->hold_pin >= 0 ? s->hold_pin : edl__cycle_row(s, t); /* a held input's row */
+    if (rh < 0) rh = 0;
     for (int i = 0; i < s->m->ninputs; i++) {
         int col = s->in_col[i];
         if (col < 0) continue;

@@ -114,6 +114,11 @@ int edl__jac_fd(edl_sim *s, double t, const double *x, const double *f0, double 
  * over rows i with s->fwt[i] != 0. */
 int edl__jac_fd_list(edl_sim *s, double t, const double *x, const double *f0, double *vals, const int *list,
                      int count, double *chg);
+/* The last cycle row at or before t to rounding (1e-13 relative: fixed steps
+ * and CVODE's stops reach a row only to rounding), -1 before the first: the
+ * row a held input takes from t on; the next breakpoint is the row after it.
+ * A cycle must be bound. */
+int edl__cycle_row(const edl_sim *s, double t);
 void edl__inputs_at(edl_sim *s, double t);
 void edl__fail_message(edl_sim *s, const char *what);
 

@@ -329,24 +329,12 @@ static void blame_state(edl_sim *s) {
 
 static double next_breakpoint(const edl_sim *s, double t) {
     if (!s->cycle) return INFINITY;
-    const double *tt = edl_csv_col(s->cycle, 0);
-    int nr = edl_csv_nrows(s->cycle);
-    int r = s->cyc_row;
-    while (r > 0 && tt[r] > t) r--;
-    while (r < nr && tt[r] <= t + 1e-13 * (1.0 + fabs(t))) r++; /* rows at t (to rounding) are behind */
-    return r < nr ? tt[r] : INFINITY;
+    int r = edl__cycle_row(s, t) + 1; /* rows at t (to rounding) are behind */
+    return r < edl_csv_nrows(s->cycle) ? edl_csv_col(s->cycle, 0)[r] : INFINITY;
 }
 
-/* The last cycle row at or before t (to rounding, as next_breakpoint): the
- * row a held input takes from t on. */
-static int hold_row_at(const edl_sim *s, double t) {
-    if (!s->cycle) return -1;
-    const double *tt = edl_csv_col(s->cycle, 0);
-    int nr = edl_csv_nrows(s->cycle), r = s->cyc_row < nr ? s->cyc_row : nr - 1;
-    while (r > 0 && tt[r] > t + 1e-13 * (1.0 + fabs(t))) r--;
-    while (r + 1 < nr && tt[r + 1] <= t + 1e-13 * (1.0 + fabs(t))) r++;
-    return r;
-}
+/* The row a held input takes from t on; -1 without a cycle (or before it). */
+static int hold_row_at(const edl_sim *s, double t) { return s->cycle ? edl__cycle_row(s, t) : -1; }
 
 /* 1 when a held input changes between rows r0 and r1: the right-hand side
  * jumps there, and CVODE's history from before the jump is of no use. */
