@@ -327,14 +327,14 @@ static void blame_state(edl_sim *s) {
     N_VDestroy(ewt);
 }
 
-static double next_breakpoint(const edl_sim *s, double t) {
-    if (!s->cycle) return INFINITY;
-    int r = edl__cycle_row(s, t) + 1; /* rows at t (to rounding) are behind */
-    return r < edl_csv_nrows(s->cycle) ? edl_csv_col(s->cycle, 0)[r] : INFINITY;
-}
-
 /* The row a held input takes from t on; -1 without a cycle (or before it). */
 static int hold_row_at(const edl_sim *s, double t) { return s->cycle ? edl__cycle_row(s, t) : -1; }
+
+/* The solver's next stop after the time whose row is r (hold_row_at): the
+ * next cycle row (rows at that time, to rounding, are behind). */
+static double next_breakpoint(const edl_sim *s, int r) {
+    return s->cycle && r + 1 < edl_csv_nrows(s->cycle) ? edl_csv_col(s->cycle, 0)[r + 1] : INFINITY;
+}
 
 /* 1 when a held input changes between rows r0 and r1: the right-hand side
  * jumps there, and CVODE's history from before the jump is of no use. */
@@ -667,13 +667,14 @@ static int integrate(edl_sim *s, double t_end, out_ctl *oc, volatile int *stop_f
     if (s->o.fixed_step > 0) {
         double h = s->o.fixed_step;
         while (s->t < t_end - 1e-12 * (fabs(t_end) + 1)) {
-            double hh = fmin(h, t_end - s->t), bp = next_breakpoint(s, s->t);
+            int hr = hold_row_at(s, s->t);
+            double hh = fmin(h, t_end - s->t), bp = next_breakpoint(s, hr);
             /* a step ending within rounding of a cycle row ends on it exactly
              * (bp - t is exact there), so the sum of steps does not drift off
              * the rows where held inputs change */
             if (bp < INFINITY && fabs(s->t + hh - bp) <= 1e-6 * h) hh = bp - s->t;
             if (check_rows_upto(s, s->t + hh)) { rc = -1; break; }
-            s->hold_pin = hold_row_at(s, s->t);
+            s->hold_pin = hr;
             if (fixed_step(s, hh)) { edl__fail_message(s, "fixed-step integration failed"); rc = -1; break; }
             if (emit_rows_upto(s, s->t, oc, tmp)) { rc = -1; break; }
             if (stop_flag && *stop_flag) { rc = 1; break; }
@@ -683,10 +684,10 @@ static int integrate(edl_sim *s, double t_end, out_ctl *oc, volatile int *stop_f
         return rc;
     }
     while (s->t < t_end) {
-        double bp = next_breakpoint(s, s->t);
+        int hr = hold_row_at(s, s->t);
+        double bp = next_breakpoint(s, hr);
         double stop = bp < t_end ? bp : t_end;
         if (check_rows_upto(s, stop)) { rc = -1; break; }
-        int hr = hold_row_at(s, s->t);
         if (s->hold_row >= 0 && hr != s->hold_row && hold_jumps(s, s->hold_row, hr)) {
             update_stats(s); /* ReInit zeroes CVODE's counters */
             s->st_cv0 = s->st;

@@ -3,7 +3,7 @@
  * (EDL species order) and the internal energy U = sum m_i u_i(T),
  * u = h - R T with h including the enthalpy of formation (NASA reference).
  *   dm_i/dt = WX_i(in),  dU/dt = H(in) + Q(in)
- * T follows from u = U/m by Newton on h(T, X) - R T = u; then
+ * T follows from u = U/m, h(T, X) - R T = u, by the host (gas_T_from_u); then
  * p = m R T / V, rho = m / V. */
 #ifndef EDL_VOLUME_CORE_H
 #define EDL_VOLUME_CORE_H
