@@ -154,6 +154,7 @@ int main(int argc, char **argv) {
         else if (!strcmp(a, "--jac-refresh-steps") && has) o.jac_refresh_steps = atoi(argv[++i]);
         else if (!strcmp(a, "--error-norm") && has) o.error_norm = !strcmp(argv[++i], "max") ? EDL_NORM_MAX : EDL_NORM_RMS;
         else if (!strcmp(a, "--max-order") && has) o.max_order = atoi(argv[++i]);
+        else if (!strcmp(a, "--trace-coupling") && has) o.trace_coupling = !strcmp(argv[++i], "full") ? EDL_TRACE_FULL : EDL_TRACE_AUTO;
         else if (!strcmp(a, "--dt-out") && has) dt_out = atof(argv[++i]);
         else if (!strcmp(a, "--t-end") && has) t_end = atof(argv[++i]);
         else if (!strcmp(a, "--warm-start") && has) warm = atof(argv[++i]);
@@ -290,11 +291,13 @@ int main(int argc, char **argv) {
     if (!j) { perror(json_path); return 1; }
     fprintf(j, "{\"model\": \"%s\", \"cycle\": \"%s\", \"status\": %d,\n", model_path, cycle_path, rc);
     fprintf(j, " \"mode\": \"%s\", \"rtol\": %g, \"atol\": %g, \"error_norm\": \"%s\", \"max_order\": %d, \"fixed_step\": %g,\n"
-               " \"jac_refresh_steps\": %d, \"dt_out\": %g,\n",
+               " \"jac_refresh_steps\": %d, \"trace_coupling\": \"%s\", \"dt_out\": %g,\n",
             o.fixed_step > 0 ? "fixed" : "cvode", o.rtol, o.atol, o.error_norm == EDL_NORM_MAX ? "max" : "rms",
-            o.max_order ? o.max_order : 5, o.fixed_step, o.jac_refresh_steps, dt_out);
-    fprintf(j, " \"nstates\": %d, \"jacobian_nnz\": %d, \"jacobian_colors\": %d, \"noutputs\": %d,\n",
-            edl_sim_nstates(s), nnz, edl_sim_ncolors(s), ny);
+            o.max_order ? o.max_order : 5, o.fixed_step, o.jac_refresh_steps,
+            o.trace_coupling == EDL_TRACE_FULL ? "full" : "auto", dt_out);
+    const int *ncp, *nri;
+    fprintf(j, " \"nstates\": %d, \"jacobian_nnz\": %d, \"newton_nnz\": %d, \"jacobian_colors\": %d, \"noutputs\": %d,\n",
+            edl_sim_nstates(s), nnz, edl_sim_newton_pattern(s, &ncp, &nri), edl_sim_ncolors(s), ny);
     fprintf(j, " \"t0\": %.17g, \"t1\": %.17g, \"sim_time_s\": %.17g, \"rows\": %ld,\n", t0, t1, st.sim_time_s, r.n);
     fprintf(j, " \"load_wall_s\": %.9g, \"init_wall_s\": %.9g, \"init_cpu_s\": %.9g,\n", w_load, w_init, c_init);
     fprintf(j, " \"wall_time_s\": %.9g, \"cpu_time_s\": %.9g, \"real_time_factor\": %.9g,\n", w_run, c_run,

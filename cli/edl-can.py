@@ -87,6 +87,8 @@ def main(argv=None):
     sv.add_argument("--atol", type=float, help="CVODE absolute tolerance, a fraction of each state's nominal")
     sv.add_argument("--error-norm", choices=("rms", "max"), help="CVODE error norm")
     sv.add_argument("--max-order", type=int, metavar="Q", help="highest BDF order, 1..5")
+    sv.add_argument("--trace-coupling", choices=("auto", "full"),
+                    help="Newton matrix: leave out rare trace species' effect (auto, default) or keep all")
     ap.add_argument("-v", "--verbose", action="store_true")
     ap.add_argument("-q", "--quiet", action="store_true")
     a = ap.parse_args(argv)
@@ -117,7 +119,7 @@ def main(argv=None):
     try:
         try:
             solver = {k: getattr(a, k) for k in ("fixed_step", "jac_refresh_steps", "rtol", "atol", "error_norm",
-                                                 "max_order") if getattr(a, k) is not None}
+                                                 "max_order", "trace_coupling") if getattr(a, k) is not None}
             br = Bridge(bus, a.profile, model=a.model, dbc=a.dbc, mode=a.mode, speed=a.speed, initial=initial,
                         command_timeout=a.timeout, rates=rates, log_file=a.log, results_file=a.results,
                         record=False, sim_options=solver)

@@ -78,10 +78,11 @@ static json_t *desc_json(const edl_component_desc *d, const char *source) {
     json_object_set_new(o, "parameters", a);
     a = json_array();
     for (uint32_t i = 0; i < d->nstates; i++)
-        json_array_append_new(a, json_pack("{s:s, s:s, s:o, s:b, s:b, s:o}", "symbol", d->states[i].symbol, "unit",
+        json_array_append_new(a, json_pack("{s:s, s:s, s:o, s:b, s:b, s:b, s:o}", "symbol", d->states[i].symbol, "unit",
                                            d->states[i].unit, "nominal", num(d->states[i].nominal), "positive",
                                            (d->states[i].flags & EDL_STATE_POSITIVE) != 0, "accumulator",
-                                           (d->states[i].flags & EDL_STATE_ACCUMULATOR) != 0, "description",
+                                           (d->states[i].flags & EDL_STATE_ACCUMULATOR) != 0, "trace",
+                                           (d->states[i].flags & EDL_STATE_TRACE) != 0, "description",
                                            str(d->states[i].description)));
     json_object_set_new(o, "states", a);
     for (int io = 0; io < 2; io++) {

@@ -66,8 +66,8 @@ static void usage(void) {
     fprintf(stderr,
             "usage: edl-run MODEL --cycle IN.csv --out OUT.csv [--dt-out S] [--rtol R] [--atol A]\n"
             "               [--fixed-step H] [--max-step H] [--t-end T] [--init FILE | --init-given]\n"
-            "               [--error-norm rms|max] [--max-order Q] [--jac-refresh-steps R] [--stats-json FILE]\n"
-            "               [--quiet]\n");
+            "               [--error-norm rms|max] [--max-order Q] [--jac-refresh-steps R]\n"
+            "               [--trace-coupling auto|full] [--stats-json FILE] [--quiet]\n");
 }
 
 int main(int argc, char **argv) {
@@ -106,6 +106,11 @@ int main(int argc, char **argv) {
             if (!strcmp(v, "rms")) o.error_norm = EDL_NORM_RMS;
             else if (!strcmp(v, "max")) o.error_norm = EDL_NORM_MAX;
             else { tool_fail("edl-run", "--error-norm: expected 'rms' or 'max', got '%s'", v); return 2; }
+        } else if (!strcmp(a, "--trace-coupling") && has) {
+            const char *v = argv[++i];
+            if (!strcmp(v, "auto")) o.trace_coupling = EDL_TRACE_AUTO;
+            else if (!strcmp(v, "full")) o.trace_coupling = EDL_TRACE_FULL;
+            else { tool_fail("edl-run", "--trace-coupling: expected 'auto' or 'full', got '%s'", v); return 2; }
         } else if (!strcmp(a, "--max-order") && has) {
             char *e_;
             long q = strtol(argv[++i], &e_, 10);

@@ -60,6 +60,13 @@ struct edl_sim {
     /* sparsity and colouring */
     int nnz; int *colptr, *rowind; int ncolors; int *color;
     sunindextype *sun_colptr, *sun_rowind; /* the pattern in SUNDIALS' index type */
+    /* the time integrators' Newton matrix (sim_solve.c, newton_pattern): the
+     * pattern without the decoupled trace species' entries in other rows */
+    int nt_nnz; int *nt_colptr, *nt_rowind;
+    int *nt_map;              /* per entry its index in the pattern; NULL: the whole pattern */
+    unsigned char *nt_out;    /* per state: a trace column left out */
+    int *nt_list, nt_nlist;   /* the states left out */
+    double *jac_full;         /* the FD Jacobian on the whole pattern, before the gather */
     int *color_start, *color_cols; /* columns grouped by colour */
     /* solver */
     SUNContext sunctx;

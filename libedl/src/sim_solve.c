@@ -27,9 +27,25 @@ static int fill_jac(edl_sim *s, double t, const double *x, const double *f0, SUN
     return edl__jac_fd(s, t, x, f0, SUNSparseMatrix_Data(J));
 }
 
+/* The Newton matrix's entries of the Jacobian full (pattern order) into vals. */
+static void newton_gather(const edl_sim *s, const double *full, double *vals) {
+    for (int k = 0; k < s->nt_nnz; k++) vals[k] = full[s->nt_map[k]];
+}
+
+/* The FD Jacobian into the time integrators' matrix J (Newton pattern).  The
+ * differences are taken on the whole pattern's colours: a trace column left
+ * out of the matrix still moves the other rows, and sharing a colour with
+ * them would corrupt their entries. */
+static int fill_newton_jac(edl_sim *s, double t, const double *x, const double *f0, SUNMatrix J) {
+    if (!s->nt_map) return fill_jac(s, t, x, f0, J);
+    int rc = edl__jac_fd(s, t, x, f0, s->jac_full);
+    newton_gather(s, s->jac_full, SUNSparseMatrix_Data(J));
+    return rc;
+}
+
 static int cv_jac(sunrealtype t, N_Vector y, N_Vector fy, SUNMatrix J, void *user, N_Vector t1,
                   N_Vector t2, N_Vector t3) {
-    return fill_jac(user, t, N_VGetArrayPointer(y), N_VGetArrayPointer(fy), J);
+    return fill_newton_jac(user, t, N_VGetArrayPointer(y), N_VGetArrayPointer(fy), J);
 }
 
 static void sun_err(int code, const char *module, const char *fn, char *msg, void *user) {
@@ -111,11 +127,14 @@ static int sls_free(SUNLinearSolver S) {
     return 0;
 }
 
-static SUNLinearSolver scaled_klu(edl_sim *s, SUNLinearSolver klu, SUNMatrix own) {
+/* KLU on the matrix M (its pattern: the scale factors), factorising own if
+ * not NULL (then own is M) or M in place. */
+static SUNLinearSolver scaled_klu(edl_sim *s, SUNLinearSolver klu, SUNMatrix own, SUNMatrix M) {
     if (!klu) { if (own) SUNMatDestroy(own); return NULL; }
     SUNLinearSolver S = SUNLinSolNewEmpty(s->sunctx);
     scaled_ls *c = calloc(1, sizeof *c);
-    double *scale = malloc((size_t)(s->nnz + 1) * sizeof(double));
+    const sunindextype *cp = SUNSparseMatrix_IndexPointers(M), *ri = SUNSparseMatrix_IndexValues(M);
+    double *scale = malloc((size_t)(cp[s->n] + 1) * sizeof(double));
     if (!S || !c || !scale) {
         free(c); free(scale);
         if (S) SUNLinSolFreeEmpty(S);
@@ -125,7 +144,7 @@ static SUNLinearSolver scaled_klu(edl_sim *s, SUNLinearSolver klu, SUNMatrix own
     }
     /* the nominals are set when the system is built and never change */
     for (int j = 0; j < s->n; j++)
-        for (int k = s->colptr[j]; k < s->colptr[j + 1]; k++) scale[k] = s->nominal[j] / s->nominal[s->rowind[k]];
+        for (sunindextype k = cp[j]; k < cp[j + 1]; k++) scale[k] = s->nominal[j] / s->nominal[ri[k]];
     c->klu = klu;
     c->own = own;
     c->nominal = s->nominal;
@@ -200,24 +219,152 @@ static sunrealtype wmax_norm(N_Vector x, N_Vector w) {
     return m;
 }
 
-static int ensure_linear(edl_sim *s) {
-    if (s->A) return 0;
+/* The SUNDIALS context, the state vector and the pattern in SUNDIALS'
+ * index type: what the steady-state solve and the integrators share. */
+static int ensure_sundials(edl_sim *s) {
+    if (s->yv) return 0;
     if (!s->sunctx && SUNContext_Create(NULL, &s->sunctx)) return -1;
     s->yv = N_VNew_Serial(s->n, s->sunctx);
-    if (s->yv && s->o.error_norm == EDL_NORM_MAX) s->yv->ops->nvwrmsnorm = wmax_norm;
     s->sun_colptr = malloc((size_t)(s->n + 1) * sizeof(sunindextype));
     s->sun_rowind = malloc((size_t)(s->nnz + 1) * sizeof(sunindextype));
+    if (!s->yv || !s->sun_colptr || !s->sun_rowind) return -1;
+    if (s->o.error_norm == EDL_NORM_MAX) s->yv->ops->nvwrmsnorm = wmax_norm;
     for (int j = 0; j <= s->n; j++) s->sun_colptr[j] = s->colptr[j];
     for (int k = 0; k < s->nnz; k++) s->sun_rowind[k] = s->rowind[k];
-    s->A = fp_matrix(s->sunctx, s->n, s->sun_colptr, s->sun_rowind);
+    return 0;
+}
+
+static const edl_state_desc *state_desc(const edl_sim *s, int i) {
+    for (int c = 0; c < s->nc; c++)
+        if (i >= s->xoff[c] && i < s->xoff[c] + s->nx[c]) return &s->inst[c].d->states[i - s->xoff[c]];
+    return NULL;
+}
+
+/* ---- the time integrators' Newton matrix ------------------------------------------
+ * trace_coupling EDL_TRACE_AUTO leaves out of I - gamma J the entries of
+ * trace species' columns (EDL_STATE_TRACE) in the other states' rows.  Such
+ * a state reaches the other rows only through its volume's total mass, and
+ * the other states reach its row through flows times its mass fraction:
+ * with J = [A B; C D] (others, trace) the matrix [A 0; C D] makes the
+ * Newton iteration's error map [0 -A^-1 B; 0 D^-1 C A^-1 B], of a rate of
+ * about the mass fraction times the species' relative change in a step.
+ * The iteration still solves the full equations (the residual is the whole
+ * f), and KLU's block-triangular form factorises the trace rows apart.
+ *   CVODE: the species (the trace states of one symbol) whose mass fraction
+ *   x/nominal is below EDL_TRACE_X_DECOUPLE in every component; one that
+ *   rises above it is put back for the rest of the run (newton_recouple).
+ *   truck13l EECU, WHTC, rtol 1e-4 max norm: soot, HC, CO left out, NOx
+ *   (2e-5 at idle, 1e-3 under load) put back at its first load: LU flops a
+ *   factorisation 86 k -> 37 k, Newton failures 2769 -> 2701, 2.1 -> 1.86 s;
+ *   NOx left out all the way: 28 k flops, but Newton failures +35 % and
+ *   Jacobians +25 %: no faster.
+ *   Fixed step: every trace species, for the whole run (no allocation in a
+ *   step): ROS2 is a W-method, of order 2 with any matrix, and has no
+ *   iteration to slow down. */
+static int species_small(const edl_sim *s, const char *symbol) {
+    for (int k = 0; k < s->n; k++) {
+        const edl_state_desc *dk = state_desc(s, k);
+        if ((dk->flags & EDL_STATE_TRACE) && !strcmp(dk->symbol, symbol) &&
+            !(fabs(s->x[k]) < EDL_TRACE_X_DECOUPLE * s->nominal[k]))
+            return 0;
+    }
+    return 1;
+}
+
+/* The columns left out (s->nt_out, s->nt_list) at the current states: at
+ * the first call the trace states per the rule above, later only fewer. */
+static int newton_choose(edl_sim *s) {
+    if (!s->nt_out) {
+        s->nt_out = calloc((size_t)s->n + 1, 1);
+        s->nt_list = malloc(((size_t)s->n + 1) * sizeof(int));
+        if (!s->nt_out || !s->nt_list) return -1;
+        for (int j = 0; j < s->n; j++)
+            s->nt_out[j] = s->o.trace_coupling == EDL_TRACE_AUTO && (state_desc(s, j)->flags & EDL_STATE_TRACE);
+    }
+    s->nt_nlist = 0;
+    for (int j = 0; j < s->n; j++) {
+        if (s->nt_out[j] && s->o.fixed_step <= 0) s->nt_out[j] = (unsigned char)species_small(s, state_desc(s, j)->symbol);
+        if (s->nt_out[j]) s->nt_list[s->nt_nlist++] = j;
+    }
+    return 0;
+}
+
+/* State i is a trace state of the species of trace state j. */
+static int same_species(const edl_sim *s, int i, int j) {
+    const edl_state_desc *di = state_desc(s, i);
+    return (di->flags & EDL_STATE_TRACE) && !strcmp(di->symbol, state_desc(s, j)->symbol);
+}
+
+/* The Newton pattern from s->nt_out (nt_map NULL when nothing is left out):
+ * a column left out keeps its own species' rows only (its transport from
+ * volume to volume); the other trace species see it as the others do,
+ * through the total mass, and keeping those entries would chain it into
+ * the block of the species kept in. */
+static int newton_pattern(edl_sim *s) {
+    free(s->nt_colptr); free(s->nt_rowind); free(s->nt_map);
+    s->nt_colptr = s->nt_rowind = s->nt_map = NULL;
+    if (newton_choose(s)) return -1;
+    if (!s->nt_nlist) return 0;
+    s->nt_colptr = calloc((size_t)s->n + 1, sizeof(int));
+    s->nt_rowind = malloc((size_t)(s->nnz + 1) * sizeof(int));
+    s->nt_map = malloc((size_t)(s->nnz + 1) * sizeof(int));
+    if (!s->jac_full) s->jac_full = malloc((size_t)(s->nnz + 1) * sizeof(double));
+    if (!s->nt_colptr || !s->nt_rowind || !s->nt_map || !s->jac_full) return -1;
+    int q = 0;
+    for (int j = 0; j < s->n; j++) {
+        for (int k = s->colptr[j]; k < s->colptr[j + 1]; k++) {
+            int i = s->rowind[k];
+            if (s->nt_out[j] && !same_species(s, i, j)) continue;
+            s->nt_rowind[q] = i;
+            s->nt_map[q++] = k;
+        }
+        s->nt_colptr[j + 1] = q;
+    }
+    s->nt_nnz = q;
+    edl_logf(s->log, EDL_LOG_DEBUG, "t = %g s: Newton matrix %d of the pattern's %d entries (%d trace states left out)",
+             s->t, s->nt_nnz, s->nnz, s->nt_nlist);
+    return 0;
+}
+
+int edl_sim_newton_pattern(const edl_sim *s, const int **colptr, const int **rowind) {
+    if (!s->A) return -1;
+    *colptr = s->nt_map ? s->nt_colptr : s->colptr;
+    *rowind = s->nt_map ? s->nt_rowind : s->rowind;
+    return s->nt_map ? s->nt_nnz : s->nnz;
+}
+
+/* A and its scaled KLU on the Newton pattern. */
+static int make_newton_solver(edl_sim *s) {
+    if (s->nt_map) {
+        sunindextype *cp = malloc((size_t)(s->n + 1) * sizeof(sunindextype));
+        sunindextype *ri = malloc((size_t)(s->nt_nnz + 1) * sizeof(sunindextype));
+        if (cp && ri) {
+            for (int j = 0; j <= s->n; j++) cp[j] = s->nt_colptr[j];
+            for (int k = 0; k < s->nt_nnz; k++) ri[k] = s->nt_rowind[k];
+            s->A = fp_matrix(s->sunctx, s->n, cp, ri);
+        }
+        free(cp);
+        free(ri);
+    } else {
+        s->A = fp_matrix(s->sunctx, s->n, s->sun_colptr, s->sun_rowind);
+    }
+    if (!s->A) return -1;
     SUNLinearSolver klu = SUNLinSol_KLU(s->yv, s->A, s->sunctx);
     /* AMD on A + A^T, not SUNDIALS' default COLAMD: the pattern is
      * structurally symmetric (a component's states read each other), and
      * AMD gives the sparser factors (truck13l: L+U 3384 entries against
      * 3978, 65 k flops against 90 k a factorisation) */
     if (klu) SUNLinSol_KLUSetOrdering(klu, 0);
-    s->LS = scaled_klu(s, klu, NULL);
+    s->LS = scaled_klu(s, klu, NULL, s->A);
     return s->LS ? 0 : -1;
+}
+
+/* The time integrators' matrix A (Newton pattern) and its KLU, made at the
+ * start of the first integration. */
+static int ensure_linear(edl_sim *s) {
+    if (s->A) return 0;
+    if (ensure_sundials(s) || newton_pattern(s)) return -1;
+    return make_newton_solver(s);
 }
 
 static int start_cvode(edl_sim *s) {
@@ -461,7 +608,7 @@ static int fixed_refresh_list(edl_sim *s, int per) {
  * else some colours of the kept one (fixed_refresh_list). */
 static int fixed_jacobian(edl_sim *s, double h, const double *f0, int fresh) {
     int per = fixed_colours_per_step(s);
-    if (per >= s->ncolors) return fill_jac(s, s->t, s->x, f0, s->A);
+    if (per >= s->ncolors) return fill_newton_jac(s, s->t, s->x, f0, s->A);
     if (fresh || !s->fjac_valid) {
         if (edl__jac_fd(s, s->t, s->x, f0, s->fjac)) return -1;
         s->fjac_valid = 1;
@@ -478,7 +625,8 @@ static int fixed_jacobian(edl_sim *s, double h, const double *f0, int fresh) {
         s->fjac_next += per;
         if (s->fjac_next >= s->ncolors) { s->fjac_next -= s->ncolors; s->st.jac_evals++; }
     }
-    memcpy(SUNSparseMatrix_Data(s->A), s->fjac, (size_t)s->nnz * sizeof(double));
+    if (s->nt_map) newton_gather(s, s->fjac, SUNSparseMatrix_Data(s->A));
+    else memcpy(SUNSparseMatrix_Data(s->A), s->fjac, (size_t)s->nnz * sizeof(double));
     return 0;
 }
 
@@ -615,6 +763,33 @@ static void update_stats(edl_sim *s) {
     if (!CVodeGetNumNonlinSolvConvFails(s->cvode, &v)) s->st.nonlin_conv_fails = b->nonlin_conv_fails + v;
 }
 
+/* CVODE: a trace species left out of the Newton matrix that has risen to
+ * EDL_TRACE_X_DECOUPLE somewhere goes back in for the rest of the run: a
+ * new pattern, KLU analysis and linear solver interface, and a restart
+ * (CVODE initialises a new interface only then); once per species at most.
+ * 0 ok, -1 failure. */
+static int newton_recouple(edl_sim *s) {
+    int due = 0;
+    for (int q = 0; q < s->nt_nlist && !due; q++) {
+        int j = s->nt_list[q];
+        due = !(fabs(s->x[j]) < EDL_TRACE_X_DECOUPLE * s->nominal[j]);
+    }
+    if (!due) return 0;
+    SUNMatrix A_old = s->A;
+    SUNLinearSolver LS_old = s->LS;
+    s->A = NULL;
+    s->LS = NULL;
+    int rc = newton_pattern(s) || make_newton_solver(s) || CVodeSetLinearSolver(s->cvode, s->LS, s->A) ||
+             CVodeSetJacFn(s->cvode, cv_jac);
+    SUNLinSolFree(LS_old);
+    SUNMatDestroy(A_old);
+    if (rc) return -1;
+    update_stats(s); /* ReInit zeroes CVODE's counters */
+    s->st_cv0 = s->st;
+    memcpy(N_VGetArrayPointer(s->yv), s->x, (size_t)s->n * sizeof(double));
+    return CVodeReInit(s->cvode, s->t, s->yv) ? -1 : 0;
+}
+
 static const char *cv_flag_text(int flag) {
     switch (flag) {
     case CV_TOO_MUCH_WORK: return "solver took too many steps (CV_TOO_MUCH_WORK)";
@@ -718,6 +893,11 @@ static int integrate(edl_sim *s, double t_end, out_ctl *oc, volatile int *stop_f
         memcpy(s->x, N_VGetArrayPointer(s->yv), s->n * sizeof(double));
         step_completed(s, s->t, s->x);
         if (emit_rows_upto(s, s->t, oc, tmp)) { rc = -1; break; }
+        if (s->nt_nlist && newton_recouple(s)) {
+            edl_logf(s->log, EDL_LOG_ERROR, "t = %g s: rebuilding the Newton matrix failed", s->t);
+            rc = -1;
+            break;
+        }
         if (flag == CV_TSTOP_RETURN && stop >= t_end) break;
         if (stop_flag && *stop_flag) { rc = 1; break; }
     }
@@ -828,7 +1008,7 @@ static double scaled_residual(edl_sim *s, const double *x, int *worst) {
  * scaled_ls): on J itself KLU's cheap condition estimate failed on nearly
  * every setup, each then a condest and a full factorisation. */
 static int ensure_kin_linear(edl_sim *s) {
-    if (ensure_linear(s)) return -1;
+    if (ensure_sundials(s)) return -1;
     if (!s->A_kin) {
         s->A_kin = fp_matrix(s->sunctx, s->n, s->sun_colptr, s->sun_rowind);
         SUNMatrix own = fp_matrix(s->sunctx, s->n, s->sun_colptr, s->sun_rowind);
@@ -836,7 +1016,7 @@ static int ensure_kin_linear(edl_sim *s) {
             if (own) SUNMatDestroy(own);
             return -1;
         }
-        s->LS_kin = scaled_klu(s, SUNLinSol_KLU(s->yv, own, s->sunctx), own);
+        s->LS_kin = scaled_klu(s, SUNLinSol_KLU(s->yv, own, s->sunctx), own, own);
         return s->LS_kin ? 0 : -1;
     }
     scaled_ls *c = s->LS_kin->content;

@@ -45,9 +45,10 @@ typedef struct {
  * start at 0.  A non-physical total mass or temperature is refused with
  * EDL_DISCARD instead (vol_core_thermo). */
 #define VOL_MSTATE(sp) {"m_" sp, "kg", 1.0, 0, "mass of " sp " in the volume"}
+#define VOL_TSTATE(sp) {"m_" sp, "kg", 1.0, EDL_STATE_TRACE, "mass of " sp " in the volume (trace species)"}
 #define VOL_STATES                                                                            \
     VOL_MSTATE("N2"), VOL_MSTATE("O2"), VOL_MSTATE("CO2"), VOL_MSTATE("H2O"), VOL_MSTATE("Ar"), \
-    VOL_MSTATE("NOx"), VOL_MSTATE("soot"), VOL_MSTATE("HC"), VOL_MSTATE("CO"),                 \
+    VOL_TSTATE("NOx"), VOL_TSTATE("soot"), VOL_TSTATE("HC"), VOL_TSTATE("CO"),                 \
     {"U", "J", 1.0, 0, "internal energy of the gas incl. enthalpy of formation (u = h - R T)"}
 
 #define VOL_OUTPUTS                                                \

@@ -184,6 +184,20 @@ def test_held_input_survives_save_and_error_norm_option(tmp_path):
     assert m.simulate(max_order=2).options["max_order"] == 2
 
 
+def test_trace_coupling_option(blowdown):
+    """trace_coupling reaches the library (the ctypes struct matches sim.h): 'full' and 'auto'
+    give the same run on a model without trace masses worth leaving out; a bad value is refused."""
+    m = edl.Model(blowdown)
+    cyc = pd.DataFrame({"time": [0.0, 1.0, 3.0], "u_area": [0.2, 1.0, 1.0]})
+    a = m.run(cyc, dt_out=0.5, init="given", trace_coupling="auto")
+    f = m.run(cyc, dt_out=0.5, init="given", trace_coupling="full", rtol=1e-6)
+    assert np.allclose(a.to_numpy(), f.to_numpy(), rtol=1e-4)
+    assert m.simulate().options["trace_coupling"] == "auto"
+    assert m.simulate(trace_coupling="full").options["trace_coupling"] == "full"
+    with pytest.raises(ValueError, match="trace_coupling"):
+        m.simulate(trace_coupling="none")
+
+
 # ---- runs ---------------------------------------------------------------------------------------------------
 def test_run_gives_what_edl_run_gives(blowdown, tmp_path):
     cyc = pd.DataFrame({"time": [0.0, 1.0, 3.0], "u_area": [0.2, 1.0, 1.0]})

@@ -126,12 +126,13 @@ class Log(Structure):
 # ---- sim.h ----------------------------------------------------------------------------
 EDL_INIT_STEADY, EDL_INIT_GIVEN = 0, 1
 EDL_NORM_RMS, EDL_NORM_MAX = 0, 1
+EDL_TRACE_AUTO, EDL_TRACE_FULL = 0, 1
 
 
 class SimOptions(Structure):
     _fields_ = [("rtol", c_double), ("atol", c_double), ("fixed_step", c_double),
                 ("max_step", c_double), ("init", c_int), ("error_norm", c_int),
-                ("max_order", c_int), ("jac_refresh_steps", c_int)]
+                ("max_order", c_int), ("jac_refresh_steps", c_int), ("trace_coupling", c_int)]
 
 
 class SimStats(Structure):

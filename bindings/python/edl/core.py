@@ -245,7 +245,7 @@ class Model:
     # simulation
     def simulate(self, **options):
         """A new Simulation of this model (options: rtol, atol, fixed_step, max_step, init, error_norm,
-        max_order, jac_refresh_steps)."""
+        max_order, jac_refresh_steps, trace_coupling)."""
         return Simulation(self, **options)
 
     def run(self, cycle, dt_out=0.1, t_end=None, timeout=None, **options):
@@ -291,6 +291,7 @@ def _cycle_text(cycle):
 # ---- simulations ------------------------------------------------------------------------------
 _INIT = {"steady": _lib.EDL_INIT_STEADY, "given": _lib.EDL_INIT_GIVEN}
 _NORM = {"rms": _lib.EDL_NORM_RMS, "max": _lib.EDL_NORM_MAX}
+_TRACE = {"auto": _lib.EDL_TRACE_AUTO, "full": _lib.EDL_TRACE_FULL}
 
 
 class Simulation:
@@ -303,7 +304,7 @@ class Simulation:
     """
 
     def __init__(self, model, *, rtol=None, atol=None, fixed_step=None, max_step=None, init="steady",
-                 error_norm="rms", max_order=None, jac_refresh_steps=None):
+                 error_norm="rms", max_order=None, jac_refresh_steps=None, trace_coupling="auto"):
         if isinstance(model, (str, os.PathLike)):
             model = Model(model)
         self.model = model
@@ -323,6 +324,9 @@ class Simulation:
         if error_norm not in _NORM:
             raise ValueError(f"error_norm must be one of {sorted(_NORM)}, not {error_norm!r}")
         o.error_norm = _NORM[error_norm]
+        if trace_coupling not in _TRACE:
+            raise ValueError(f"trace_coupling must be one of {sorted(_TRACE)}, not {trace_coupling!r}")
+        o.trace_coupling = _TRACE[trace_coupling]
         if max_order is not None:
             if max_order not in range(1, 6):
                 raise ValueError(f"max_order must be 1..5, not {max_order!r}")
@@ -333,7 +337,8 @@ class Simulation:
             o.jac_refresh_steps = int(jac_refresh_steps)
         self.options = {"rtol": o.rtol, "atol": o.atol, "fixed_step": o.fixed_step,
                         "max_step": o.max_step, "init": init, "error_norm": error_norm,
-                        "max_order": o.max_order or 5, "jac_refresh_steps": o.jac_refresh_steps}
+                        "max_order": o.max_order or 5, "jac_refresh_steps": o.jac_refresh_steps,
+                        "trace_coupling": trace_coupling}
         self._opts = o
         with capture_errors() as errs:
             self._h = lib.edl_sim_create(model._h, byref(o), _lib.LOGP)

@@ -143,7 +143,7 @@ typedef struct {
     const char *symbol;      /* e.g. "m_O2", "U", "w" */
     const char *unit;
     double nominal;          /* scale for error weights (may be refined in init) */
-    uint32_t flags;          /* EDL_STATE_POSITIVE, EDL_STATE_ACCUMULATOR */
+    uint32_t flags;          /* EDL_STATE_POSITIVE, EDL_STATE_ACCUMULATOR, EDL_STATE_TRACE */
     const char *description;
 } edl_state_desc;
 #define EDL_STATE_POSITIVE 1u    /* physically >= 0 (mass, pressure, temperature) */
@@ -151,6 +151,13 @@ typedef struct {
  * that no derivative depends on: it has no steady state, so the steady-state
  * solve holds it fixed. */
 #define EDL_STATE_ACCUMULATOR 2u
+/* The mass of a trace species (EDL_SP_NOX and after) in a gas volume, with
+ * the volume's total mass as its nominal (x / nominal is the mass fraction).
+ * The volume's other results depend on it only through the total mass, as
+ * the mass of any species; trace species set no mixture property.  The host
+ * may leave its effect on the other states out of the time integrators'
+ * Newton matrix (sim.h, trace_coupling).  An older host ignores the flag. */
+#define EDL_STATE_TRACE 4u
 
 /* A scalar signal: an input the component reads or an output it computes.
  * Outputs can be aliased in the model file and connected to inputs.  An

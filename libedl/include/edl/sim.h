@@ -40,6 +40,20 @@ typedef enum {
     EDL_NORM_MAX = 1  /* weighted maximum: every state within its own tolerance */
 } edl_error_norm;
 
+/* What the time integrators' Newton matrix I - gamma J keeps of the trace
+ * species' states (EDL_STATE_TRACE, plugin.h).  Either way the iteration
+ * solves the full equations; only its matrix differs. */
+typedef enum {
+    EDL_TRACE_AUTO = 0, /* leave out the effect on the other states of each trace species
+                           whose mass fraction is below EDL_TRACE_X_DECOUPLE in every
+                           volume: a sparser factorisation, the Newton rate changes by
+                           about that fraction.  CVODE puts a species back in once it
+                           rises above it; the fixed step (a W-method, no iteration)
+                           leaves every trace species out */
+    EDL_TRACE_FULL = 1  /* the whole Jacobian */
+} edl_trace_coupling;
+#define EDL_TRACE_X_DECOUPLE 1e-4
+
 typedef struct {
     double rtol;        /* relative tolerance (default 1e-6) */
     double atol;        /* absolute tolerance as a fraction of each state's nominal (default 1e-6) */
@@ -56,6 +70,7 @@ typedef struct {
                               order 2 with any matrix); a step that looks unstable is taken
                               again with the whole Jacobian.  Default 1: all of it every
                               step; values < 1 count as 1 */
+    edl_trace_coupling trace_coupling; /* default EDL_TRACE_AUTO */
 } edl_sim_options;
 
 void edl_sim_options_default(edl_sim_options *o);
@@ -114,6 +129,13 @@ int edl_sim_rhs(edl_sim *s, double t, const double *x, double *xdot);
 /* Structural pattern in CSC form (column pointers n+1, row indices). */
 int edl_sim_pattern(const edl_sim *s, const int **colptr, const int **rowind);
 int edl_sim_ncolors(const edl_sim *s);
+/* The time integrators' Newton-matrix pattern (CSC; the structural pattern
+ * without the entries trace_coupling leaves out) as it is now: made when
+ * the solver first starts (in edl_sim_initialize's settling run or at the
+ * first step), with fewer entries left out once a species rises.  Its
+ * number of entries, -1 before the solver started.  Arrays owned by the
+ * simulation, valid until the next call that integrates. */
+int edl_sim_newton_pattern(const edl_sim *s, const int **colptr, const int **rowind);
 /* Dense Jacobian (n*n, column-major) by the coloured sparse FD (colored=1)
  * or by plain one-column-at-a-time FD (colored=0), same increments. */
 int edl_sim_jacobian_dense(edl_sim *s, double t, const double *x, int colored, double *J);
