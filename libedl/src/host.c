@@ -37,6 +37,10 @@ static double host_gas_T_from_u(void *ctx, double u, const double *X, double T_g
     return T;
 }
 
+static double host_gas_T_isentropic(void *ctx, double T_1, double pi, const double *X, edl_gas_props *props) {
+    return edl_medium_T_isentropic(((edl_hostctx *)ctx)->medium, T_1, pi, X, props);
+}
+
 static double host_gas_s(void *ctx, double T, double p, const double *X) {
     return edl_medium_s(((edl_hostctx *)ctx)->medium, T, p, X);
 }
@@ -89,7 +93,7 @@ const edl_host_t edl_host_table = {
     sizeof(edl_host_t), EDL_ABI_MAJOR, EDL_ABI_MINOR,
     host_log, host_gas_props, host_gas_T_from_h, host_gas_s,
     host_table_load, edl_table_dims, edl_table_eval1, edl_table_eval2,
-    host_alloc, host_free, host_table_extent, host_gas_T_from_u,
+    host_alloc, host_free, host_table_extent, host_gas_T_from_u, host_gas_T_isentropic,
 };
 
 void edl_hostctx_init(edl_hostctx *c, const char *name, const char *file, int line,

@@ -682,6 +682,61 @@ double edl_medium_T_from_u(const edl_medium *m, double u, const double *X, doubl
     return nasa_T_from_e(m, u, Y, T_guess > 0 ? T_guess : 600.0, R);
 }
 
+/*
+ * Isentropic end temperature at fixed composition: s0(T) = s0(T_1) + R ln pi
+ * (s = s0(T) - R ln(p/p0) - R sum x ln x; the mixing term cancels at fixed
+ * X).  Newton on ds0/dT = cp/T from the constant-cp guess T_1 pi^(R/cp).
+ * NASA7: on the mixture's polynomial of the iterate's piece (between T_mid
+ * values), made once per piece (a piece's s0 and cp are single polynomials);
+ * one log an iteration where s(T, p, X) took six.
+ */
+static void nasa_mix_coef7(const edl_medium *m, const double *Y, double T_top, double c[7]) {
+    for (int k = 0; k < 7; k++) c[k] = 0.0;
+    for (int i = 0; i < EDL_NMAIN; i++) {
+        const nasa_species *s = &m->sp[i];
+        const double *a = s->T_mid >= T_top ? s->lo : s->hi, w = Y[i] * s->R;
+        for (int k = 0; k < 7; k++) c[k] += w * a[k];
+    }
+}
+
+/* s0 and cp of the mixture at T (the piece's coefficients cached in c, keyed by piece). */
+static void isen_eval(const edl_medium *m, const double *Y, double T, double c[][7], int *made, double *s0, double *cp) {
+    if (m->kind == EDL_MEDIUM_LINEAR_CP) {
+        lin_mix(m, Y, T, NULL, cp, s0);
+        return;
+    }
+    int j = 0;
+    while (j < m->ntmid && T > m->tmid[j]) j++; /* piece j: (tmid[j-1], tmid[j]] */
+    if (!(made[j])) {
+        nasa_mix_coef7(m, Y, j < m->ntmid ? m->tmid[j] : HUGE_VAL, c[j]);
+        made[j] = 1;
+    }
+    *s0 = nasa_s_R(c[j], T);
+    *cp = nasa_cp_R(c[j], T);
+}
+
+double edl_medium_T_isentropic(const edl_medium *m, double T_1, double pi, const double *X, edl_gas_props *props) {
+    double Y[EDL_NMAIN], c[EDL_NMAIN + 1][7], s0, cp;
+    int made[EDL_NMAIN + 1] = {0};
+    main_fractions(X, Y);
+    if (!(T_1 > 0) || !(pi > 0) || !(Y[0] == Y[0])) return NAN;
+    double R = mix_R(m, Y);
+    isen_eval(m, Y, T_1, c, made, &s0, &cp);
+    double s_target = s0 + R * log(pi), T = T_1 * pow(pi, R / cp), Tr = NAN;
+    for (int it = 0; it < 50 && Tr != Tr; it++) {
+        isen_eval(m, Y, T, c, made, &s0, &cp);
+        double dT = -(s0 - s_target) * T / cp;
+        if (fabs(dT) <= NEWTON_RTOL * T) Tr = T + dT;
+        else T = T + dT > 0.5 * T ? T + dT : 0.5 * T; /* stays positive */
+    }
+    if (props && Tr == Tr) {
+        if (m->kind == EDL_MEDIUM_LINEAR_CP) lin_mix(m, Y, Tr, &props->h, &props->cp, NULL);
+        else nasa_mix(m, Y, Tr, &props->h, &props->cp);
+        props->R = R;
+    }
+    return Tr;
+}
+
 /* ---- presets ----------------------------------------------------------------------- */
 
 void edl_mole_to_mass(const double *y, double *X) {

@@ -281,6 +281,32 @@ static void test_T_from_u(const edl_medium *m, const double *X, const char *what
  * -0.19 J/kg), so h(T) is not monotonic within ~1.6e-4 K above 1000 K; the
  * inversion must return T_mid for h(T_mid) (low set, Cantera's rule) and be
  * exact just outside that window. */
+/* T_isentropic: s(T_is, p_2) = s(T_1, p_1) by edl_medium_s (with its mixing
+ * and pressure terms), compressions and expansions, also across T_mid = 1000
+ * K; between the constant-cp bounds T_1 pi^(R/cp(T_1)) and T_1 pi^(R/cp(T_is)). */
+static void test_T_isentropic(const edl_medium *m, const double *X, const char *what) {
+    const double T1s[] = {250.0, 300.0, 450.0, 900.0, 1100.0, 1500.0}, pis[] = {0.25, 0.6, 1.0, 1.7, 3.5};
+    double emax = 0.0;
+    for (int a = 0; a < 6; a++)
+        for (int b = 0; b < 5; b++) {
+            double T1 = T1s[a], pi = pis[b], p1 = 2.0e5;
+            edl_gas_props g;
+            double T = edl_medium_T_isentropic(m, T1, pi, X, &g);
+            double ds = edl_medium_s(m, T, pi * p1, X) - edl_medium_s(m, T1, p1, X);
+            double R = edl_medium_R(m, X), e1 = R / edl_medium_cp(m, T1, X), e2 = R / edl_medium_cp(m, T, X);
+            double lo = fmin(T1 * pow(pi, e1), T1 * pow(pi, e2)), hi = fmax(T1 * pow(pi, e1), T1 * pow(pi, e2));
+            emax = fmax(emax, fabs(ds));
+            CHECK(fabs(ds) <= 1e-9 * edl_medium_cp(m, T, X) && T >= lo * (1 - 1e-12) && T <= hi * (1 + 1e-12),
+                  "%s: T_isentropic(%g K, pi %g) = %.12g K (ds %.2e J/kg/K, bounds %.6g..%.6g)", what, T1, pi, T, ds,
+                  lo, hi);
+            CHECK(rel_err(g.h, edl_medium_h(m, T, X), 0) <= 1e-14 && rel_err(g.cp, edl_medium_cp(m, T, X), 0) <= 1e-14,
+                  "%s: properties at T_isentropic", what);
+        }
+    CHECK(isnan(edl_medium_T_isentropic(m, 300.0, -1.0, X, NULL)) && isnan(edl_medium_T_isentropic(m, 0.0, 2.0, X, NULL)),
+          "%s: T_isentropic of a non-positive pi or T_1 is NaN", what);
+    printf("info: %s T_isentropic: max |s(T_is, p_2) - s(T_1, p_1)| %.2e J/(kg K)\n", what, emax);
+}
+
 static void test_T_mid(const edl_medium *m) {
     double X[EDL_NSPECIES] = {1, 0, 0, 0, 0, 0, 0, 0, 0};
     const double T[] = {1000.0, 999.9999, 999.99, 1000.001, 1000.01};
@@ -435,6 +461,10 @@ int main(void) {
     test_T_from_u(nasa, Xexh, "NASA7 exhaust");
     test_T_from_u(lin, Xair, "LINEAR_CP air");
     test_T_from_u(lin, Xexh, "LINEAR_CP exhaust");
+    test_T_isentropic(nasa, Xair, "NASA7 air");
+    test_T_isentropic(nasa, Xexh, "NASA7 exhaust");
+    test_T_isentropic(lin, Xair, "LINEAR_CP air");
+    test_T_isentropic(lin, Xexh, "LINEAR_CP exhaust");
     test_T_mid(nasa);
     test_T_mid(lin);
     test_traces(nasa, Xair, "NASA7 air");

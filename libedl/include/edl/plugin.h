@@ -39,7 +39,7 @@ extern "C" {
 /* ABI version.  A host refuses a plugin of another major, or of a newer
  * minor than its own.  Minor increments only add fields at struct ends. */
 #define EDL_ABI_MAJOR 1
-#define EDL_ABI_MINOR 2
+#define EDL_ABI_MINOR 3
 
 /* ---- status codes (FMI 3) -------------------------------------------- */
 typedef enum {
@@ -309,6 +309,14 @@ struct edl_host {
      * NULL); T_guess <= 0: 600 K.  Converged to rounding, a function of
      * (u, X) only.  Thread-safe, no allocation. */
     double (*gas_T_from_u)(void *host_ctx, double u, const double *X, double T_guess, edl_gas_props *props);
+
+    /* ABI 1.3: the end temperature [K] of an isentropic change of state at
+     * fixed X from T_1 by the pressure ratio pi = p_2/p_1, i.e. s(T, p_2, X) =
+     * s(T_1, p_1, X) (compressor and turbine efficiencies are against it),
+     * the properties there into *props (may be NULL).  Converged to
+     * rounding; NaN when T_1 or pi is not positive.  Thread-safe, no
+     * allocation. */
+    double (*gas_T_isentropic)(void *host_ctx, double T_1, double pi, const double *X, edl_gas_props *props);
 };
 
 /* ---- extension org.edl.dependencies/1 ---------------------------------
