@@ -49,6 +49,7 @@ def _desc_dict(d, source=None):
     out["states"] = [{"symbol": s(x.symbol), "unit": s(x.unit), "nominal": _num(x.nominal),
                       "positive": bool(x.flags & _lib.EDL_STATE_POSITIVE),
                       "accumulator": bool(x.flags & _lib.EDL_STATE_ACCUMULATOR),
+                      "trace": bool(x.flags & _lib.EDL_STATE_TRACE),
                       "description": s(x.description)}
                      for x in (d.states[i] for i in range(d.nstates))]
     out["inputs"] = [{"symbol": s(x.symbol), "unit": s(x.unit), "description": s(x.description),
