@@ -357,6 +357,7 @@ struct edl_medium {
     double inv_M[EDL_NMAIN];     /* 1/M_i */
     double tmid[EDL_NMAIN];      /* distinct T_mid values, ascending */
     int ntmid;
+    double hR_tmid[EDL_NMAIN][EDL_NMAIN]; /* h_i/R_i [K] at tmid[j] per [j][i] (nasa_T_from_e) */
     /* LINEAR_CP tables (per unit mass) at the grid nodes; sl = cp slope of
      * the segment starting at the node */
     double cp[EDL_NMAIN][LIN_N], sl[EDL_NMAIN][LIN_N], h[EDL_NMAIN][LIN_N], s[EDL_NMAIN][LIN_N];
@@ -476,6 +477,8 @@ edl_medium *edl_medium_create(const edl_species_data *d, edl_medium_kind kind, e
         m->tmid[j] = t;
         m->ntmid++;
     }
+    for (j = 0; j < m->ntmid; j++)
+        for (i = 0; i < EDL_NMAIN; i++) m->hR_tmid[j][i] = nasa_h_R(nasa_coef(&m->sp[i], m->tmid[j]), m->tmid[j]);
     /* LINEAR_CP tables. */
     for (i = 0; i < EDL_NMAIN; i++) {
         const nasa_species *s = &m->sp[i];
@@ -631,8 +634,8 @@ static double nasa_T_from_e(const edl_medium *m, double e, const double *Y, doub
     double lo = 0.0, hi = HUGE_VAL, c[6]; /* bracket: e(lo) < e <= e(hi) */
     int hi_known = 0, j, it;
     for (j = 0; j < m->ntmid; j++) {
-        double hm;
-        nasa_mix(m, Y, m->tmid[j], &hm, NULL);
+        double hm = 0.0; /* nasa_mix's h at tmid[j], the same operations on stored h_i/R_i */
+        for (int i = 0; i < EDL_NMAIN; i++) hm += Y[i] * m->sp[i].R * m->hR_tmid[j][i];
         if (e <= hm - Rs * m->tmid[j]) {
             hi = m->tmid[j];
             break;
