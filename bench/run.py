@@ -150,6 +150,7 @@ def median_case(name, exe, model, cycle, opts, reps, work, note=None):
     r0 = runs[0]
     res = dict(case=name, model=os.path.relpath(model, ROOT), cycle=os.path.relpath(cycle, ROOT),
                options=" ".join(opts), reps=reps, nstates=r0["nstates"], jacobian_nnz=r0["jacobian_nnz"],
+               newton_nnz=r0.get("newton_nnz"),
                jacobian_colors=r0["jacobian_colors"], sim_time_s=r0["t1"] - r0["t0"],
                wall_time_s=med("wall_time_s"), cpu_time_s=med("cpu_time_s"),
                init_wall_s=med("init_wall_s"))

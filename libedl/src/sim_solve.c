@@ -258,9 +258,11 @@ static const edl_state_desc *state_desc(const edl_sim *s, int i) {
  *   factorisation 86 k -> 37 k, Newton failures 2769 -> 2701, 2.1 -> 1.86 s;
  *   NOx left out all the way: 28 k flops, but Newton failures +35 % and
  *   Jacobians +25 %: no faster.
- *   Fixed step: every trace species, for the whole run (no allocation in a
- *   step): ROS2 is a W-method, of order 2 with any matrix, and has no
- *   iteration to slow down. */
+ *   Fixed step: the whole matrix.  ROS2 is a W-method, of order 2 with any
+ *   matrix, but its error grows with W - J along a stiff mode: every trace
+ *   species left out took the open-loop truck's error (60 s of WHTC against
+ *   rtol 1e-8) from 0.023 % to 0.72 % on p_pt, the NOx mass moving the stiff
+ *   post-turbine pressure explicitly. */
 static int species_small(const edl_sim *s, const char *symbol) {
     for (int k = 0; k < s->n; k++) {
         const edl_state_desc *dk = state_desc(s, k);
@@ -279,11 +281,12 @@ static int newton_choose(edl_sim *s) {
         s->nt_list = malloc(((size_t)s->n + 1) * sizeof(int));
         if (!s->nt_out || !s->nt_list) return -1;
         for (int j = 0; j < s->n; j++)
-            s->nt_out[j] = s->o.trace_coupling == EDL_TRACE_AUTO && (state_desc(s, j)->flags & EDL_STATE_TRACE);
+            s->nt_out[j] = s->o.trace_coupling == EDL_TRACE_AUTO && s->o.fixed_step <= 0 &&
+                           (state_desc(s, j)->flags & EDL_STATE_TRACE);
     }
     s->nt_nlist = 0;
     for (int j = 0; j < s->n; j++) {
-        if (s->nt_out[j] && s->o.fixed_step <= 0) s->nt_out[j] = (unsigned char)species_small(s, state_desc(s, j)->symbol);
+        if (s->nt_out[j]) s->nt_out[j] = (unsigned char)species_small(s, state_desc(s, j)->symbol);
         if (s->nt_out[j]) s->nt_list[s->nt_nlist++] = j;
     }
     return 0;
@@ -1116,6 +1119,7 @@ static int initialize_steady(edl_sim *s, double t0) {
     s->log = &quiet;
     edl_sim_options keep_o = s->o;
     s->o.fixed_step = 0;
+    if (keep_o.fixed_step > 0) s->o.trace_coupling = EDL_TRACE_FULL; /* the matrix the fixed step will use */
     long steps_used = 0;
     /* First into Newton's basin cheaply: settle at the run's own tolerances
      * over growing spans, Newton after each (the start states of a model can

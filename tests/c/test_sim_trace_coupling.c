@@ -11,7 +11,7 @@
  *   - the outputs are within the tolerance's global error (against rtol
  *     1e-8) as with the whole Jacobian (trace_coupling full): the iteration
  *     solves the same equations;
- *   - fixed step leaves every trace species out for the whole run. */
+ *   - fixed step keeps the whole matrix (a W-method's error grows with W - J). */
 #include <math.h>
 #include "check.h"
 #include "edl/sim.h"
@@ -136,8 +136,8 @@ int main(void) {
         edl_sim *x = start(m, c, &log, EDL_TRACE_AUTO, 1e-3, 1e-6);
         CHECK(x && edl_sim_advance(x, t0 + 5.0) == 0, "fixed step runs");
         if (x) {
-            int whole[4], all[4];
-            CHECK(check_subset(x, whole, all) && whole[0] == 0 && whole[1] == 0, "fixed step: every trace species out");
+            const int *fcp, *fri;
+            CHECK(edl_sim_newton_pattern(x, &cp, &ri) == edl_sim_pattern(x, &fcp, &fri), "fixed step: the whole matrix");
         }
         edl_sim_free(x);
     }

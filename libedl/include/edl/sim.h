@@ -47,9 +47,9 @@ typedef enum {
     EDL_TRACE_AUTO = 0, /* leave out the effect on the other states of each trace species
                            whose mass fraction is below EDL_TRACE_X_DECOUPLE in every
                            volume: a sparser factorisation, the Newton rate changes by
-                           about that fraction.  CVODE puts a species back in once it
-                           rises above it; the fixed step (a W-method, no iteration)
-                           leaves every trace species out */
+                           about that fraction; a species that rises above it goes
+                           back in.  CVODE only: the fixed step always uses the whole
+                           matrix (a W-method's error grows with W - J) */
     EDL_TRACE_FULL = 1  /* the whole Jacobian */
 } edl_trace_coupling;
 #define EDL_TRACE_X_DECOUPLE 1e-4
