@@ -1037,7 +1037,14 @@ static double kin_attempt(edl_sim *s, int strategy, N_Vector x, N_Vector us, N_V
     KINSetConstraints(kin, cons);
     KINSetFuncNormTol(kin, 1e-10);
     KINSetScaledStepTol(kin, 1e-14);
-    KINSetNumMaxIters(kin, 200);
+    /* 30 iterations: from a start in its basin Newton converges in a few;
+     * one that needs more is stalling in the line search at a kink of the
+     * residual, and the settling run (initialize_steady) is the cheaper way
+     * on.  truck13l EECU at the WHTC's first row: 170 + 31 + 6 + 177
+     * iterations (a Jacobian and a factorisation each) after settling 5, 20,
+     * 80 and 320 s took 0.10 s; capped, 0.045 s to the same state (1e-12);
+     * 17 WHSC points (edl-steady) 0.97 -> 0.51 s, outputs within 6e-8. */
+    KINSetNumMaxIters(kin, 30);
     KINSetMaxSetupCalls(kin, 1);
     KINSetLinearSolver(kin, s->LS_kin, s->A_kin);
     KINSetJacFn(kin, kin_jac);
