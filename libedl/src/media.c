@@ -616,22 +616,23 @@ static double lin_T_from_e(const edl_medium *m, double e, const double *Y, doubl
  * that T_from_h(h(T_mid)) = T_mid.  Inside a piece h is smooth.  The same
  * for u = h - R T (T from u, cv = cp - R > 0).
  */
-/* The mixture's NASA-7 coefficients sum_i Y_i R_i a_i,k (k = 0..5) on the
+/* The mixture's NASA-7 coefficients sum_i Y_i R_i a_i,k (k = 0..6) on the
  * piece whose top is T_top (species with T_mid >= T_top on their low set):
- * there h and cp of the mixture are single polynomials (nasa_h_R, nasa_cp_R
- * of these coefficients), a fifth of nasa_mix's work an evaluation. */
-static void nasa_mix_coef(const edl_medium *m, const double *Y, double T_top, double c[6]) {
-    for (int k = 0; k < 6; k++) c[k] = 0.0;
+ * there h, cp and s0 of the mixture are single polynomials (nasa_h_R,
+ * nasa_cp_R, nasa_s_R of these coefficients), a fifth of nasa_mix's work an
+ * evaluation. */
+static void nasa_mix_coef(const edl_medium *m, const double *Y, double T_top, double c[7]) {
+    for (int k = 0; k < 7; k++) c[k] = 0.0;
     for (int i = 0; i < EDL_NMAIN; i++) {
         const nasa_species *s = &m->sp[i];
         const double *a = s->T_mid >= T_top ? s->lo : s->hi, w = Y[i] * s->R;
-        for (int k = 0; k < 6; k++) c[k] += w * a[k];
+        for (int k = 0; k < 7; k++) c[k] += w * a[k];
     }
 }
 
 /* T with h(T) - Rs T = e (Rs = 0: T from h; Rs = R: T from u = h - R T). */
 static double nasa_T_from_e(const edl_medium *m, double e, const double *Y, double T, double Rs) {
-    double lo = 0.0, hi = HUGE_VAL, c[6]; /* bracket: e(lo) < e <= e(hi) */
+    double lo = 0.0, hi = HUGE_VAL, c[7]; /* bracket: e(lo) < e <= e(hi) */
     int hi_known = 0, j, it;
     for (j = 0; j < m->ntmid; j++) {
         double hm = 0.0; /* nasa_mix's h at tmid[j], the same operations on stored h_i/R_i */
@@ -693,15 +694,6 @@ double edl_medium_T_from_u(const edl_medium *m, double u, const double *X, doubl
  * values), made once per piece (a piece's s0 and cp are single polynomials);
  * one log an iteration where s(T, p, X) took six.
  */
-static void nasa_mix_coef7(const edl_medium *m, const double *Y, double T_top, double c[7]) {
-    for (int k = 0; k < 7; k++) c[k] = 0.0;
-    for (int i = 0; i < EDL_NMAIN; i++) {
-        const nasa_species *s = &m->sp[i];
-        const double *a = s->T_mid >= T_top ? s->lo : s->hi, w = Y[i] * s->R;
-        for (int k = 0; k < 7; k++) c[k] += w * a[k];
-    }
-}
-
 /* s0 and cp of the mixture at T (the piece's coefficients cached in c, keyed by piece). */
 static void isen_eval(const edl_medium *m, const double *Y, double T, double c[][7], int *made, double *s0, double *cp) {
     if (m->kind == EDL_MEDIUM_LINEAR_CP) {
@@ -711,7 +703,7 @@ static void isen_eval(const edl_medium *m, const double *Y, double T, double c[]
     int j = 0;
     while (j < m->ntmid && T > m->tmid[j]) j++; /* piece j: (tmid[j-1], tmid[j]] */
     if (!(made[j])) {
-        nasa_mix_coef7(m, Y, j < m->ntmid ? m->tmid[j] : HUGE_VAL, c[j]);
+        nasa_mix_coef(m, Y, j < m->ntmid ? m->tmid[j] : HUGE_VAL, c[j]);
         made[j] = 1;
     }
     *s0 = nasa_s_R(c[j], T);
