@@ -78,6 +78,8 @@ struct edl_sim {
     SUNLinearSolver LS_kin;
     double t;
     int started;
+    long step_budget;         /* > 0: a variable-step integration fails after this many steps
+                                 (the steady-state settling's bounded effort) */
     /* fixed-step */
     double *k1, *k2, *xs;
     N_Vector kv, bv;

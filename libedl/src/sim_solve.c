@@ -861,7 +861,13 @@ static int integrate(edl_sim *s, double t_end, out_ctl *oc, volatile int *stop_f
         if (tmp) N_VDestroy(tmp);
         return rc;
     }
+    long nsteps = 0;
     while (s->t < t_end) {
+        if (s->step_budget > 0 && nsteps++ >= s->step_budget) {
+            edl_logf(s->log, EDL_LOG_DEBUG, "t = %g s: step budget of %ld spent", s->t, s->step_budget);
+            rc = -1;
+            break;
+        }
         int hr = hold_row_at(s, s->t);
         double bp = next_breakpoint(s, hr);
         double stop = bp < t_end ? bp : t_end;
@@ -1127,15 +1133,20 @@ static int initialize_steady(edl_sim *s, double t0) {
     edl_sim_options keep_o = s->o;
     s->o.fixed_step = 0;
     if (keep_o.fixed_step > 0) s->o.trace_coupling = EDL_TRACE_FULL; /* the matrix the fixed step will use */
+    /* bounded effort, the same on every machine: an oscillating point has
+     * no steady state, and a span of settling is one CVODE run */
+    const long budget = 200000;
     long steps_used = 0;
     /* First into Newton's basin cheaply: settle at the run's own tolerances
      * over growing spans, Newton after each (the start states of a model can
      * be far from a point's solution, and a slow thermal mode makes the
      * tight settling below expensive). */
-    for (double span = 5.0; span <= 1280.0 && rc; span *= 4) {
+    for (double span = 5.0; span <= 1280.0 && rc && steps_used < budget; span *= 4) {
         s->started = 0;
-        if (edl_sim_advance(s, s->t + span)) break;
+        s->step_budget = budget - steps_used;
+        int adv = edl_sim_advance(s, s->t + span);
         steps_used += s->st.steps;
+        if (adv) break;
         if (newton(s) == 0) rc = 0;
     }
     if (rc) { /* the tight settling starts over from the given state */
@@ -1156,17 +1167,17 @@ static int initialize_steady(edl_sim *s, double t0) {
             s->t = t0;
             if (newton(s) == 0) { rc = 0; break; }
         }
-        for (double span = 5.0; span <= 6000.0 && rc; span *= 4) {
+        for (double span = 5.0; span <= 6000.0 && rc && steps_used < budget; span *= 4) {
             s->started = 0;
-            if (edl_sim_advance(s, s->t + span)) break;
+            s->step_budget = budget - steps_used;
+            int adv = edl_sim_advance(s, s->t + span);
             steps_used += s->st.steps; /* each span restarts CVODE and its count */
+            if (adv) break;
             if (newton(s) == 0 || scaled_residual(s, s->x, NULL) < EDL_STEADY_TOL) rc = 0;
-            /* bounded effort, the same on every machine: an oscillating point
-             * has no steady state */
-            if (steps_used > 200000) break;
         }
     }
     s->o = keep_o;
+    s->step_budget = 0;
     s->log = keep;
     s->cycle = cyc;
     memcpy(s->in_col, cols, s->m->ninputs * sizeof(int));
