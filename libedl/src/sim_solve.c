@@ -255,9 +255,9 @@ static const edl_state_desc *state_desc(const edl_sim *s, int i) {
  *   rises above it is put back for the rest of the run (newton_recouple).
  *   truck13l EECU, WHTC, rtol 1e-4 max norm: soot, HC, CO left out, NOx
  *   (2e-5 at idle, 1e-3 under load) put back at its first load: LU flops a
- *   factorisation 86 k -> 37 k, Newton failures 2769 -> 2701, 2.1 -> 1.86 s;
- *   NOx left out all the way: 28 k flops, but Newton failures +35 % and
- *   Jacobians +25 %: no faster.
+ *   factorisation 86 k -> 36 k, Newton failures 2769 -> 2889, first 600 s
+ *   12.17 -> 10.70 G instructions; NOx left out all the way: 28 k flops,
+ *   but Newton failures +35 % and Jacobians +25 %: no faster.
  *   Fixed step: the whole matrix.  ROS2 is a W-method, of order 2 with any
  *   matrix, but its error grows with W - J along a stiff mode: every trace
  *   species left out took the open-loop truck's error (60 s of WHTC against
