@@ -692,9 +692,9 @@ double edl_medium_T_from_u(const edl_medium *m, double u, const double *X, doubl
  * X).  Newton on ds0/dT = cp/T from the constant-cp guess T_1 pi^(R/cp).
  * NASA7: on the mixture's polynomial of the iterate's piece (between T_mid
  * values), made once per piece (a piece's s0 and cp are single polynomials);
- * one log an iteration where s(T, p, X) took six.
+ * one log an iteration where s(T, p, X) took six.  isen_eval: s0 and cp at
+ * T, the piece's coefficients cached in c (made[j] once built).
  */
-/* s0 and cp of the mixture at T (the piece's coefficients cached in c, keyed by piece). */
 static void isen_eval(const edl_medium *m, const double *Y, double T, double c[][7], int *made, double *s0, double *cp) {
     if (m->kind == EDL_MEDIUM_LINEAR_CP) {
         lin_mix(m, Y, T, NULL, cp, s0);

@@ -16,6 +16,17 @@ static double now_s(void) {
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
+/* The component holding state i, and the state's descriptor. */
+static int state_comp(const edl_sim *s, int i) {
+    for (int c = 0; c < s->nc; c++)
+        if (i >= s->xoff[c] && i < s->xoff[c] + s->nx[c]) return c;
+    return -1;
+}
+static const edl_state_desc *state_desc(const edl_sim *s, int i) {
+    int c = state_comp(s, i);
+    return &s->inst[c].d->states[i - s->xoff[c]];
+}
+
 /* ---- SUNDIALS callbacks ------------------------------------------------------ */
 static int cv_rhs(sunrealtype t, N_Vector y, N_Vector yd, void *user) {
     return edl__rhs(user, t, N_VGetArrayPointer(y), N_VGetArrayPointer(yd));
@@ -27,19 +38,15 @@ static int fill_jac(edl_sim *s, double t, const double *x, const double *f0, SUN
     return edl__jac_fd(s, t, x, f0, SUNSparseMatrix_Data(J));
 }
 
-/* The Newton matrix's entries of the Jacobian full (pattern order) into vals. */
-static void newton_gather(const edl_sim *s, const double *full, double *vals) {
-    for (int k = 0; k < s->nt_nnz; k++) vals[k] = full[s->nt_map[k]];
-}
-
-/* The FD Jacobian into the time integrators' matrix J (Newton pattern).  The
- * differences are taken on the whole pattern's colours: a trace column left
- * out of the matrix still moves the other rows, and sharing a colour with
- * them would corrupt their entries. */
+/* The FD Jacobian into CVODE's matrix J (Newton pattern): differenced on
+ * the whole pattern's colours (a trace column left out of the matrix still
+ * moves the other rows, and sharing a colour with them would corrupt their
+ * entries), then the Newton pattern's entries gathered. */
 static int fill_newton_jac(edl_sim *s, double t, const double *x, const double *f0, SUNMatrix J) {
     if (!s->nt_map) return fill_jac(s, t, x, f0, J);
     int rc = edl__jac_fd(s, t, x, f0, s->jac_full);
-    newton_gather(s, s->jac_full, SUNSparseMatrix_Data(J));
+    double *vals = SUNSparseMatrix_Data(J);
+    for (int k = 0; k < s->nt_nnz; k++) vals[k] = s->jac_full[s->nt_map[k]];
     return rc;
 }
 
@@ -232,12 +239,6 @@ static int ensure_sundials(edl_sim *s) {
     for (int j = 0; j <= s->n; j++) s->sun_colptr[j] = s->colptr[j];
     for (int k = 0; k < s->nnz; k++) s->sun_rowind[k] = s->rowind[k];
     return 0;
-}
-
-static const edl_state_desc *state_desc(const edl_sim *s, int i) {
-    for (int c = 0; c < s->nc; c++)
-        if (i >= s->xoff[c] && i < s->xoff[c] + s->nx[c]) return &s->inst[c].d->states[i - s->xoff[c]];
-    return NULL;
 }
 
 /* ---- the time integrators' Newton matrix ------------------------------------------
@@ -436,12 +437,8 @@ static void step_completed(edl_sim *s, double t, const double *x) {
 }
 
 static int is_positive(const edl_sim *s, int i, int *comp) {
-    for (int c = 0; c < s->nc; c++)
-        if (i >= s->xoff[c] && i < s->xoff[c] + s->nx[c]) {
-            *comp = c;
-            return (s->inst[c].d->states[i - s->xoff[c]].flags & EDL_STATE_POSITIVE) != 0;
-        }
-    return 0;
+    *comp = state_comp(s, i);
+    return (state_desc(s, i)->flags & EDL_STATE_POSITIVE) != 0;
 }
 
 /* A positive state the solver could not keep >= 0: the one that would
@@ -611,7 +608,8 @@ static int fixed_refresh_list(edl_sim *s, int per) {
  * else some colours of the kept one (fixed_refresh_list). */
 static int fixed_jacobian(edl_sim *s, double h, const double *f0, int fresh) {
     int per = fixed_colours_per_step(s);
-    if (per >= s->ncolors) return fill_newton_jac(s, s->t, s->x, f0, s->A);
+    /* the fixed step's matrix is the whole pattern (newton_choose) */
+    if (per >= s->ncolors) return fill_jac(s, s->t, s->x, f0, s->A);
     if (fresh || !s->fjac_valid) {
         if (edl__jac_fd(s, s->t, s->x, f0, s->fjac)) return -1;
         s->fjac_valid = 1;
@@ -628,8 +626,7 @@ static int fixed_jacobian(edl_sim *s, double h, const double *f0, int fresh) {
         s->fjac_next += per;
         if (s->fjac_next >= s->ncolors) { s->fjac_next -= s->ncolors; s->st.jac_evals++; }
     }
-    if (s->nt_map) newton_gather(s, s->fjac, SUNSparseMatrix_Data(s->A));
-    else memcpy(SUNSparseMatrix_Data(s->A), s->fjac, (size_t)s->nnz * sizeof(double));
+    memcpy(SUNSparseMatrix_Data(s->A), s->fjac, (size_t)s->nnz * sizeof(double));
     return 0;
 }
 
@@ -949,10 +946,7 @@ int edl_sim_run(edl_sim *s, double dt_out, double t_end, edl_row_fn row, void *u
 
 /* ---- steady state -------------------------------------------------------------- */
 static int is_accumulator(const edl_sim *s, int i) {
-    for (int c = 0; c < s->nc; c++)
-        if (i >= s->xoff[c] && i < s->xoff[c] + s->nx[c])
-            return (s->inst[c].d->states[i - s->xoff[c]].flags & EDL_STATE_ACCUMULATOR) != 0;
-    return 0;
+    return (state_desc(s, i)->flags & EDL_STATE_ACCUMULATOR) != 0;
 }
 
 /* x' = 0 for the dynamic states; accumulators are held at their value
