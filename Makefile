@@ -8,7 +8,7 @@ CFLAGS  ?= -O2 -g
 CFLAGS  += -std=c99 -D_POSIX_C_SOURCE=200809L -Wall -Wextra -Wno-unused-parameter -fPIC \
            -Ilibedl/include -I/usr/include/suitesparse
 LDLIBS_CORE := -lsundials_cvode -lsundials_kinsol -lsundials_sunlinsolklu \
-               -lsundials_sunmatrixsparse -lsundials_nvecserial -lklu -lyaml -ldl -lm
+               -lsundials_sunmatrixsparse -lsundials_nvecserial -lklu -lyaml -ldl -lm -pthread
 BUILD   ?= build
 VENV    := .venv
 PY      := $(VENV)/bin/python

@@ -2,7 +2,7 @@
  * C API, with the figures `make bench` needs (bench/run.py drives it):
  *
  *   bench_run MODEL --cycle IN.csv [--rtol R] [--atol A] [--error-norm rms|max] [--max-order Q]
- *             [--fixed-step H] [--jac-refresh-steps R] [--max-step H] [--dt-out S] [--t-end T] [--init-given]
+ *             [--fixed-step H] [--jac-refresh-steps R] [--jac-async-steps L] [--max-step H] [--dt-out S] [--t-end T] [--init-given]
  *             [--out OUT.csv] [--json FILE]
  *
  * Variable step: edl_sim_run with a row callback that copies the outputs into
@@ -85,7 +85,7 @@ static double pct(const double *sorted, long n, double p) {
 
 static void usage(void) {
     fprintf(stderr, "usage: bench_run MODEL --cycle IN.csv [--rtol R] [--atol A] [--error-norm rms|max] [--max-order Q]\n"
-                    "                 [--fixed-step H] [--jac-refresh-steps R] [--max-step H]\n"
+                    "                 [--fixed-step H] [--jac-refresh-steps R] [--jac-async-steps L] [--max-step H]\n"
                     "                 [--dt-out S] [--t-end T] [--init-given] [--warm-start T] [--reps N]\n"
                     "                 [--out OUT.csv] [--json FILE]\n");
 }
@@ -152,6 +152,7 @@ int main(int argc, char **argv) {
         else if (!strcmp(a, "--fixed-step") && has) o.fixed_step = atof(argv[++i]);
         else if (!strcmp(a, "--max-step") && has) o.max_step = atof(argv[++i]);
         else if (!strcmp(a, "--jac-refresh-steps") && has) o.jac_refresh_steps = atoi(argv[++i]);
+        else if (!strcmp(a, "--jac-async-steps") && has) o.jac_async_steps = atoi(argv[++i]);
         else if (!strcmp(a, "--error-norm") && has) o.error_norm = !strcmp(argv[++i], "max") ? EDL_NORM_MAX : EDL_NORM_RMS;
         else if (!strcmp(a, "--max-order") && has) o.max_order = atoi(argv[++i]);
         else if (!strcmp(a, "--trace-coupling") && has) o.trace_coupling = !strcmp(argv[++i], "full") ? EDL_TRACE_FULL : EDL_TRACE_AUTO;
@@ -291,9 +292,9 @@ int main(int argc, char **argv) {
     if (!j) { perror(json_path); return 1; }
     fprintf(j, "{\"model\": \"%s\", \"cycle\": \"%s\", \"status\": %d,\n", model_path, cycle_path, rc);
     fprintf(j, " \"mode\": \"%s\", \"rtol\": %g, \"atol\": %g, \"error_norm\": \"%s\", \"max_order\": %d, \"fixed_step\": %g,\n"
-               " \"jac_refresh_steps\": %d, \"trace_coupling\": \"%s\", \"dt_out\": %g,\n",
+               " \"jac_refresh_steps\": %d, \"jac_async_steps\": %d, \"trace_coupling\": \"%s\", \"dt_out\": %g,\n",
             o.fixed_step > 0 ? "fixed" : "cvode", o.rtol, o.atol, o.error_norm == EDL_NORM_MAX ? "max" : "rms",
-            o.max_order ? o.max_order : 5, o.fixed_step, o.jac_refresh_steps,
+            o.max_order ? o.max_order : 5, o.fixed_step, o.jac_refresh_steps, o.jac_async_steps,
             o.trace_coupling == EDL_TRACE_FULL ? "full" : "auto", dt_out);
     const int *ncp, *nri;
     fprintf(j, " \"nstates\": %d, \"jacobian_nnz\": %d, \"newton_nnz\": %d, \"jacobian_colors\": %d, \"noutputs\": %d,\n",
@@ -303,9 +304,9 @@ int main(int argc, char **argv) {
     fprintf(j, " \"wall_time_s\": %.9g, \"cpu_time_s\": %.9g, \"real_time_factor\": %.9g,\n", w_run, c_run,
             w_run > 0 ? (t1 - t0) / w_run : 0.0);
     fprintf(j, " \"steps\": %ld, \"rhs_evals\": %ld, \"jac_evals\": %ld, \"lin_setups\": %ld, "
-               "\"klu_factorizations\": %ld, \"err_test_fails\": %ld, \"nonlin_conv_fails\": %ld, \"discards\": %ld, \"fixed_retries\": %ld,\n",
+               "\"klu_factorizations\": %ld, \"err_test_fails\": %ld, \"nonlin_conv_fails\": %ld, \"discards\": %ld, \"fixed_retries\": %ld, \"async_waits\": %ld,\n",
             st.steps, st.rhs_evals, st.jac_evals, st.lin_setups, st.klu_factorizations, st.err_test_fails,
-            st.nonlin_conv_fails, st.discards, st.fixed_retries);
+            st.nonlin_conv_fails, st.discards, st.fixed_retries, st.async_waits);
     fprintf(j, " \"allocs_run\": %ld, \"allocs_in_steps\": %ld, \"reps_in_process\": %d, "
                "\"identical_in_process\": %d, \"warm_start\": %g,\n",
             allocs_run, allocs_in_steps, reps, identical_in_process, warm);

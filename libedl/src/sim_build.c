@@ -580,6 +580,12 @@ edl_sim *edl_sim_create(const edl_model *m, const edl_sim_options *o, edl_log *l
     s->m = m;
     s->log = log;
     if (o) s->o = *o; else edl_sim_options_default(&s->o);
+    if (s->o.jac_async_steps < 0 || (s->o.jac_async_steps > 0 && s->o.jac_refresh_steps > 1)) {
+        edl_logf(log, EDL_LOG_ERROR, "jac_async_steps must be >= 0 and excludes jac_refresh_steps > 1 (%d, %d)",
+                 s->o.jac_async_steps, s->o.jac_refresh_steps);
+        free(s);
+        return NULL;
+    }
     s->nc = m->ncomps;
     s->inst = calloc(s->nc + 1, sizeof(edl_instance));
     s->xoff = calloc(s->nc + 1, sizeof(int));
@@ -602,6 +608,7 @@ edl_sim *edl_sim_create(const edl_model *m, const edl_sim_options *o, edl_log *l
 
 void edl_sim_free(edl_sim *s) {
     if (!s) return;
+    edl__worker_free(s->worker); /* first: its job may be using s's matrix */
     if (s->cvode) CVodeFree(&s->cvode);
     if (s->LS) SUNLinSolFree(s->LS);
     if (s->A) SUNMatDestroy(s->A);
@@ -630,6 +637,6 @@ void edl_sim_free(edl_sim *s) {
     free(s->nt_colptr); free(s->nt_rowind); free(s->nt_map); free(s->jac_full); free(s->nt_out); free(s->nt_list);
     free(s->colptr); free(s->rowind); free(s->sun_colptr); free(s->sun_rowind); free(s->color); free(s->color_start); free(s->color_cols);
     free(s->k1); free(s->k2); free(s->xs); free(s->fjac); free(s->fwt); free(s->fest); free(s->fcomp); free(s->flist); free(s->fmark); free(s->fage);
-    free(s->fchg); free(s->fhot); free(s->acc); free(s->x_held); free(s->row_live);
+    free(s->fchg); free(s->fhot); free(s->minv); free(s->minv_back); free(s->dense_work); free(s->acc); free(s->x_held); free(s->row_live);
     free(s);
 }

@@ -94,6 +94,13 @@ struct edl_sim {
     long fjac_stamp;          /* refresh steps so far */
     int fjac_valid;           /* fjac complete (every colour filled) */
     int fjac_next;            /* the next colour of the round */
+    /* jac_async_steps > 0 (sim_solve.c async_step, sim_worker.c) */
+    struct edl__worker *worker;
+    int front_worker;         /* the steps solve with the worker sim's (A, LS), else with s's own */
+    long fk;                  /* fixed steps since the matrix was last made on this thread */
+    int job_stale;            /* the posted job is older than the matrix made here since: dropped */
+    double *minv, *minv_back; /* dense mode: inverses of the front and back matrix (dense_solve.c); NULL: KLU */
+    double *dense_work;
     /* failure attribution */
     int fail_comp, fail_state; double fail_t; edl_status fail_status;
     int fail_negative;        /* the failing state went below zero (else non-finite) */
@@ -130,5 +137,58 @@ int edl__jac_fd_list(edl_sim *s, double t, const double *x, const double *f0, do
 int edl__cycle_row(const edl_sim *s, double t);
 void edl__inputs_at(edl_sim *s, double t);
 void edl__fail_message(edl_sim *s, const char *what);
+
+/* The fixed step's matrix M = I - g h J(t, x) (ROS2's g, J by coloured FD at
+ * the current inputs) into A (the system's pattern) and its factorisation
+ * on LS; strict: refuse a near-singular M (-1) rather than factorise it
+ * with new pivots, which allocates.  0 ok, -1 failure. */
+int edl__fixed_matrix(edl_sim *s, double t, const double *x, double h, SUNMatrix A, SUNLinearSolver LS,
+                      int strict);
+/* The instances' step_completed at (t, x), after an evaluation there. */
+void edl__step_completed(edl_sim *s, double t, const double *x);
+
+/* ---- dense_solve.c: the async fixed step's solve with a dense inverse ---- */
+#define DENSE_BLOCK 8
+/* Rows a dense inverse's column takes: n rounded up to DENSE_BLOCK (the
+ * padding rows zero). */
+int edl__dense_ld(int n);
+/* x = D Minv (D^-1 b), D = diag(nominal): Minv the inverse of the nominal-
+ * scaled matrix (scaled_klu), column-major with leading dimension
+ * edl__dense_ld(n); work holds that many doubles.  x may be b. */
+void edl__dense_solve(int n, const double *minv, const double *nominal, const double *b, double *x, double *work);
+/* The inverse of LS's factorised matrix (nominal-scaled, as the fixed step
+ * made it) into minv by KLU solves with the identity; 0 ok (sim_solve.c). */
+int edl__fixed_inverse(SUNLinearSolver LS, int n, double *minv);
+
+/* ---- sim_worker.c: the fixed step's matrix on a second thread -------------
+ * A worker owns a simulation of the same model (its own instances and
+ * buffers, its own SUNDIALS context, a silent log) and one thread.  Jobs:
+ * replay the steps recorded since the last job through the worker sim's
+ * step_completed (instance memory such as a dead-time history; the steps
+ * before its creation it does not see), then edl__fixed_matrix at the
+ * job's (t, x, inputs) on the matrix and solver given.  All calls from the
+ * simulation's own thread; post and wait are the only synchronisation. */
+typedef struct edl__worker edl__worker;
+/* The worker for s (fixed step H = s->o.fixed_step, L = jac_async_steps):
+ * its simulation created, solver set up (start_fixed) by the caller through
+ * edl__worker_sim.  NULL on failure (logged). */
+edl__worker *edl__worker_create(edl_sim *s);
+/* Waits for a running job, ends the thread, frees the worker sim. */
+void edl__worker_free(edl__worker *wk);
+edl_sim *edl__worker_sim(edl__worker *wk);
+/* After each accepted step: (t, x, model inputs) for the next job's replay
+ * (kept only when the model has step_completed instances; no allocation). */
+void edl__worker_record(edl__worker *wk, double t, const double *x, const double *in_val);
+/* Forget the recorded steps (a restart: the next job replays from here). */
+void edl__worker_reset(edl__worker *wk);
+/* Start a job at (t, x, in_val) on (A, LS), and the inverse into minv if
+ * not NULL; copies what it needs.  At most one job runs: call
+ * edl__worker_wait first. */
+void edl__worker_post(edl__worker *wk, double t, const double *x, const double *in_val, SUNMatrix A,
+                      SUNLinearSolver LS, double *minv);
+/* Wait for the posted job: 0 done, -1 it failed, 1 none was posted; *late
+ * set to 1 if the job was still running, *rhs_evals to the RHS evaluations
+ * it spent. */
+int edl__worker_wait(edl__worker *wk, int *late, long *rhs_evals);
 
 #endif

@@ -134,6 +134,29 @@ static int sls_free(SUNLinearSolver S) {
     return 0;
 }
 
+#if defined(SUNDIALS_INT64_T)
+#define edl_klu_solve klu_l_solve
+#else
+#define edl_klu_solve klu_solve
+#endif
+
+int edl__fixed_inverse(SUNLinearSolver LS, int n, double *minv) {
+    scaled_ls *c = LS->content;
+    sun_klu_symbolic *sym = SUNLinSol_KLUGetSymbolic(c->klu);
+    sun_klu_numeric *num = SUNLinSol_KLUGetNumeric(c->klu);
+    int ld = edl__dense_ld(n);
+    memset(minv, 0, (size_t)ld * n * sizeof(double));
+    for (int j = 0; j < n; j++) minv[(size_t)j * ld + j] = 1.0;
+    return sym && num && edl_klu_solve(sym, num, ld, n, minv, SUNLinSol_KLUGetCommon(c->klu)) ? 0 : -1;
+}
+
+/* Entries KLU's solve runs through (L, U and the off-diagonal blocks) of
+ * LS's factorisation; 0 before the first. */
+static double klu_solve_entries(SUNLinearSolver LS) {
+    sun_klu_numeric *num = SUNLinSol_KLUGetNumeric(((scaled_ls *)LS->content)->klu);
+    return num ? (double)num->lnz + (double)num->unz + (double)num->nzoff : 0.0;
+}
+
 /* KLU on the matrix M (its pattern: the scale factors), factorising own if
  * not NULL (then own is M) or M in place. */
 static SUNLinearSolver scaled_klu(edl_sim *s, SUNLinearSolver klu, SUNMatrix own, SUNMatrix M) {
@@ -429,7 +452,7 @@ static int start_cvode(edl_sim *s) {
     return 0;
 }
 
-static void step_completed(edl_sim *s, double t, const double *x) {
+void edl__step_completed(edl_sim *s, double t, const double *x) {
     for (int q = 0; q < s->nwith_step; q++) {
         int c = s->with_step[q];
         s->inst[c].d->step_completed(s->inst[c].self, t, x + s->xoff[c], s->u[c]);
@@ -606,10 +629,10 @@ static int fixed_refresh_list(edl_sim *s, int per) {
 /* W at (t, x) into A (f0 = f(t, x) just evaluated): the whole FD Jacobian
  * if fresh, the kept one is incomplete or every colour is due each step;
  * else some colours of the kept one (fixed_refresh_list). */
-static int fixed_jacobian(edl_sim *s, double h, const double *f0, int fresh) {
+static int fixed_jacobian(edl_sim *s, double h, const double *f0, int fresh, SUNMatrix A) {
     int per = fixed_colours_per_step(s);
     /* the fixed step's matrix is the whole pattern (newton_choose) */
-    if (per >= s->ncolors) return fill_jac(s, s->t, s->x, f0, s->A);
+    if (per >= s->ncolors) return fill_jac(s, s->t, s->x, f0, A);
     if (fresh || !s->fjac_valid) {
         if (edl__jac_fd(s, s->t, s->x, f0, s->fjac)) return -1;
         s->fjac_valid = 1;
@@ -626,37 +649,71 @@ static int fixed_jacobian(edl_sim *s, double h, const double *f0, int fresh) {
         s->fjac_next += per;
         if (s->fjac_next >= s->ncolors) { s->fjac_next -= s->ncolors; s->st.jac_evals++; }
     }
-    memcpy(SUNSparseMatrix_Data(s->A), s->fjac, (size_t)s->nnz * sizeof(double));
+    memcpy(SUNSparseMatrix_Data(A), s->fjac, (size_t)s->nnz * sizeof(double));
     return 0;
 }
 
+#define ROS2_GAMMA (1.0 + 1.0 / sqrt(2.0))
+
+int edl__fixed_matrix(edl_sim *s, double t, const double *x, double h, SUNMatrix A, SUNLinearSolver LS,
+                      int strict) {
+    if (edl__rhs(s, t, x, s->xdot) || fill_jac(s, t, x, s->xdot, A)) return -1;
+    SUNMatScaleAddI(-(ROS2_GAMMA * h), A);
+    sls_set_strict(LS, strict);
+    int st = SUNLinSolSetup(LS, A);
+    sls_set_strict(LS, 0);
+    return st ? -1 : 0;
+}
+
+/* The matrix the steps solve with and its solver: the simulation's own, or
+ * (jac_async_steps) the worker sim's after an odd number of hand-overs. */
+static SUNMatrix front_A(const edl_sim *s) { return s->front_worker ? edl__worker_sim(s->worker)->A : s->A; }
+static SUNLinearSolver front_LS(const edl_sim *s) {
+    return s->front_worker ? edl__worker_sim(s->worker)->LS : s->LS;
+}
+
+/* k = M^-1 r: with the dense inverse (dense mode) or KLU's factors. */
+static int fixed_solve(edl_sim *s, SUNMatrix A, SUNLinearSolver LS, const double *r, double *k) {
+    if (s->minv) {
+        edl__dense_solve(s->n, s->minv, s->nominal, r, k, s->dense_work);
+        return 0;
+    }
+    double *b = N_VGetArrayPointer(s->bv);
+    if (b != r) memcpy(b, r, (size_t)s->n * sizeof(double));
+    if (SUNLinSolSolve(LS, A, s->kv, s->bv, 0)) return -1;
+    memcpy(k, N_VGetArrayPointer(s->kv), (size_t)s->n * sizeof(double));
+    return 0;
+}
+
+enum { FIX_ROUND, FIX_FRESH, FIX_KEEP }; /* a step's matrix: refreshed per jac_refresh_steps, fresh, as it is */
+
 /* One attempt at a step of h from (t, x) into xs; x and t stay as they were.
  * 0 ok, -1 failure (recorded for the message). */
-static int fixed_attempt(edl_sim *s, double h, int fresh) {
-    const double g = 1.0 + 1.0 / sqrt(2.0);
+static int fixed_attempt(edl_sim *s, double h, int how) {
     int n = s->n;
     double *x = s->x, *f0 = s->xdot, *xs = s->xs;
+    SUNMatrix A = front_A(s);
+    SUNLinearSolver LS = front_LS(s);
     int st = edl__rhs(s, s->t, x, f0);
     if (st) return -1;
-    if (fixed_jacobian(s, h, f0, fresh)) return -1;
-    SUNMatScaleAddI(-(g * h), s->A); /* M = I - g h W */
-    /* a near-singular M from a partly aged W: retaken with a fresh one
-     * (fixed_step) rather than refactorised with new pivots (allocations) */
-    sls_set_strict(s->LS, s->fjac && !fresh);
-    st = SUNLinSolSetup(s->LS, s->A);
-    sls_set_strict(s->LS, 0);
-    if (st) return -1;
-    s->st.lin_setups++;
-    s->st.klu_factorizations++;
+    if (how != FIX_KEEP) {
+        if (fixed_jacobian(s, h, f0, how == FIX_FRESH, A)) return -1;
+        SUNMatScaleAddI(-(ROS2_GAMMA * h), A); /* M = I - g h W */
+        /* a near-singular M from a partly aged W: retaken with a fresh one
+         * (fixed_step) rather than refactorised with new pivots (allocations) */
+        sls_set_strict(LS, s->fjac && how != FIX_FRESH);
+        st = SUNLinSolSetup(LS, A);
+        sls_set_strict(LS, 0);
+        if (st || (s->minv && edl__fixed_inverse(LS, n, s->minv))) return -1;
+        s->st.lin_setups++;
+        s->st.klu_factorizations++;
+    }
     double *b = N_VGetArrayPointer(s->bv), *k1 = s->k1, *k2 = s->k2;
-    memcpy(b, f0, n * sizeof(double));
-    if (SUNLinSolSolve(s->LS, s->A, s->kv, s->bv, 0)) return -1;
-    memcpy(k1, N_VGetArrayPointer(s->kv), n * sizeof(double));
+    if (fixed_solve(s, A, LS, f0, k1)) return -1;
     for (int i = 0; i < n; i++) xs[i] = x[i] + h * k1[i];
     if (edl__rhs(s, s->t + h, xs, b)) return -1;
     for (int i = 0; i < n; i++) b[i] -= 2.0 * k1[i];
-    if (SUNLinSolSolve(s->LS, s->A, s->kv, s->bv, 0)) return -1;
-    memcpy(k2, N_VGetArrayPointer(s->kv), n * sizeof(double));
+    if (fixed_solve(s, A, LS, b, k2)) return -1;
     for (int i = 0; i < n; i++) xs[i] = x[i] + h * (1.5 * k1[i] + 0.5 * k2[i]);
     const double *posv = N_VGetArrayPointer(s->constraints); /* 1 for positive states */
     for (int i = 0; i < n; i++) {
@@ -686,20 +743,109 @@ static double stage_difference(edl_sim *s, double h) {
     return m;
 }
 
+/* jac_async_steps L: at every L-th step since the matrix was made here the
+ * worker's last job (posted L steps before) becomes the steps' matrix, and
+ * a job at this step's (t, x) is posted on the other matrix.  A step of
+ * another length than H (the end of an advance off the step grid), the
+ * first step of a (re)start and a retaken step make the matrix here, fresh,
+ * and count again; a job posted before that is dropped at its hand-over. */
+static void async_handover(edl_sim *s) {
+    int late = 0;
+    long rhs = 0;
+    int rc = edl__worker_wait(s->worker, &late, &rhs);
+    s->st.async_waits += late;
+    if (rc == 0 && !s->job_stale) {
+        if (s->minv) { /* dense: the worker factorises its own matrix, the inverses swap */
+            double *m = s->minv;
+            s->minv = s->minv_back;
+            s->minv_back = m;
+        } else { /* KLU: the factorisations swap */
+            s->front_worker ^= 1;
+        }
+        s->st.rhs_evals += rhs;
+        s->st.jac_evals++;
+        s->st.lin_setups++;
+        s->st.klu_factorizations++;
+    } else if (rc < 0) {
+        edl_logf(s->log, EDL_LOG_DEBUG, "t = %g s: the worker's matrix failed; the one in use is kept", s->t);
+    }
+    edl_sim *w = edl__worker_sim(s->worker);
+    edl__inputs_at(s, s->t);
+    edl__worker_post(s->worker, s->t, s->x, s->in_val, s->front_worker ? s->A : w->A,
+                     s->front_worker ? s->LS : w->LS, s->minv_back);
+    s->job_stale = 0;
+}
+
 /* A step; with a partly aged W one that fails or whose stage difference
  * exceeds FIX_EST_HI is taken again with the whole Jacobian at (t, x). */
 static int fixed_step(edl_sim *s, double h) {
-    int rc = fixed_attempt(s, h, 0);
-    if (fixed_colours_per_step(s) < s->ncolors && (rc || stage_difference(s, h) > FIX_EST_HI)) {
-        s->st.fixed_retries++;
-        rc = fixed_attempt(s, h, 1);
-        if (!rc) stage_difference(s, h);
+    int aged = fixed_colours_per_step(s) < s->ncolors, how = FIX_ROUND;
+    if (s->worker) {
+        if (s->fk > 0 && s->fk % s->o.jac_async_steps == 0) async_handover(s);
+        int on_grid = fabs(h - s->o.fixed_step) <= 1e-6 * s->o.fixed_step;
+        how = s->fk > 0 && on_grid ? FIX_KEEP : FIX_FRESH;
+        aged = how == FIX_KEEP;
+        if (!on_grid) s->fk = -1;
     }
+    int rc = fixed_attempt(s, h, how);
+    if (aged && (rc || stage_difference(s, h) > FIX_EST_HI)) {
+        s->st.fixed_retries++;
+        rc = fixed_attempt(s, h, how = FIX_FRESH);
+        if (!rc) stage_difference(s, h);
+        if (s->worker) s->fk = 0;
+    }
+    if (s->worker && how == FIX_FRESH) s->job_stale = 1;
     if (rc) return -1;
     memcpy(s->x, s->xs, (size_t)s->n * sizeof(double));
     s->t += h;
     s->st.steps++;
-    step_completed(s, s->t, s->x);
+    edl__step_completed(s, s->t, s->x);
+    if (s->worker) {
+        s->fk++;
+        edl__worker_record(s->worker, s->t, s->x, s->in_val);
+    }
+    return 0;
+}
+
+static int start(edl_sim *s);
+
+/* Dense mode while n^2 <= 8 x the entries of KLU's solve: a vector unit's
+ * eight doubles against KLU's one at a time (dense_solve.c).  truck13l EECU:
+ * 10 201 against 8 x 3 912. */
+#define DENSE_PER_KLU_ENTRY 8.0
+
+/* jac_async_steps: the worker, made at the first start, its matrix set up
+ * with a first factorisation (the one that allocates) at the start state;
+ * at a restart the running job is waited for and dropped. */
+static int start_async(edl_sim *s) {
+    if (!s->worker) {
+        s->worker = edl__worker_create(s);
+        if (!s->worker) return -1;
+        edl_sim *w = edl__worker_sim(s->worker);
+        if (start(w)) return -1;
+        edl__inputs_at(s, s->t);
+        memcpy(w->in_val, s->in_val, (size_t)s->m->ninputs * sizeof(double));
+        if (edl__fixed_matrix(w, s->t, s->x, s->o.fixed_step, w->A, w->LS, 0)) {
+            edl_logf(s->log, EDL_LOG_ERROR, "t = %g s: the worker's first matrix failed", s->t);
+            return -1;
+        }
+        /* dense mode where the product with the inverse (n^2 entries, eight
+         * at a time) beats KLU's solve (its entries one at a time) */
+        if ((double)s->n * s->n <= DENSE_PER_KLU_ENTRY * klu_solve_entries(w->LS)) {
+            size_t nd = (size_t)edl__dense_ld(s->n);
+            s->minv = calloc(nd * s->n + 1, sizeof(double));
+            s->minv_back = calloc(nd * s->n + 1, sizeof(double));
+            s->dense_work = calloc(nd + 1, sizeof(double));
+            if (!s->minv || !s->minv_back || !s->dense_work) return -1;
+        }
+    } else {
+        int late;
+        long rhs;
+        edl__worker_wait(s->worker, &late, &rhs);
+        edl__worker_reset(s->worker);
+    }
+    s->front_worker = 0;
+    s->fk = 0;
     return 0;
 }
 
@@ -717,19 +863,13 @@ static int start_fixed(edl_sim *s) {
         s->k2 = calloc(s->n, sizeof(double));
         s->xs = calloc(s->n, sizeof(double));
     }
-    if (fixed_colours_per_step(s) < s->ncolors && !s->fjac) {
-        int n1 = s->n + 1, nk = s->ncolors + 1;
-        s->fjac = malloc((size_t)(s->nnz + 1) * sizeof(double));
+    int aged = fixed_colours_per_step(s) < s->ncolors;
+    if ((aged || s->o.jac_async_steps > 0) && !s->fwt) { /* the stage difference's weights */
+        int n1 = s->n + 1;
         s->fwt = malloc((size_t)n1 * sizeof(double));
         s->fest = calloc((size_t)n1, sizeof(double));
         s->fcomp = malloc((size_t)n1 * sizeof(int));
-        s->flist = malloc((size_t)nk * sizeof(int));
-        s->fmark = calloc((size_t)nk, sizeof(long));
-        s->fage = calloc((size_t)nk, sizeof(long));
-        s->fchg = calloc((size_t)nk, sizeof(double));
-        s->fhot = calloc((size_t)nk, sizeof(double));
-        if (!s->fjac || !s->fwt || !s->fest || !s->fcomp || !s->flist || !s->fmark || !s->fage || !s->fchg || !s->fhot)
-            return -1;
+        if (!s->fwt || !s->fest || !s->fcomp) return -1;
         for (int c = 0; c < s->nc; c++)
             for (int j = 0; j < s->nx[c]; j++) {
                 int i = s->xoff[c] + j;
@@ -737,12 +877,20 @@ static int start_fixed(edl_sim *s) {
                 s->fwt[i] = (s->inst[c].d->states[j].flags & EDL_STATE_ACCUMULATOR) ? 0.0 : 1.0 / s->nominal[i];
             }
     }
-    s->fjac_valid = 0; /* the whole Jacobian at the first step of a (re)start */
-    if (s->fjac) {
-        memset(s->fest, 0, (size_t)s->n * sizeof(double));
-        memset(s->fhot, 0, (size_t)s->ncolors * sizeof(double));
+    if (aged && !s->fjac) { /* the Jacobian kept between steps, per colour its age */
+        int nk = s->ncolors + 1;
+        s->fjac = malloc((size_t)(s->nnz + 1) * sizeof(double));
+        s->flist = malloc((size_t)nk * sizeof(int));
+        s->fmark = calloc((size_t)nk, sizeof(long));
+        s->fage = calloc((size_t)nk, sizeof(long));
+        s->fchg = calloc((size_t)nk, sizeof(double));
+        s->fhot = calloc((size_t)nk, sizeof(double));
+        if (!s->fjac || !s->flist || !s->fmark || !s->fage || !s->fchg || !s->fhot) return -1;
     }
-    return 0;
+    s->fjac_valid = 0; /* the whole Jacobian at the first step of a (re)start */
+    if (s->fest) memset(s->fest, 0, (size_t)s->n * sizeof(double));
+    if (s->fhot) memset(s->fhot, 0, (size_t)s->ncolors * sizeof(double));
+    return s->o.jac_async_steps > 0 ? start_async(s) : 0;
 }
 
 static int start(edl_sim *s) {
@@ -897,7 +1045,7 @@ static int integrate(edl_sim *s, double t_end, out_ctl *oc, volatile int *stop_f
         }
         s->t = tret;
         memcpy(s->x, N_VGetArrayPointer(s->yv), s->n * sizeof(double));
-        step_completed(s, s->t, s->x);
+        edl__step_completed(s, s->t, s->x);
         if (emit_rows_upto(s, s->t, oc, tmp)) { rc = -1; break; }
         if (s->nt_nlist && newton_recouple(s)) {
             edl_logf(s->log, EDL_LOG_ERROR, "t = %g s: rebuilding the Newton matrix failed", s->t);

@@ -11,9 +11,13 @@
  *   Fixed step: linearly implicit (ROS2, a W-method) step of size H with
  *   the same sparse Jacobian, refreshed every step or a few colours a step
  *   (jac_refresh_steps), KLU numeric refactor only; bounded cost, no
- *   allocation within a step, repeatable bit for bit.
+ *   allocation within a step, repeatable bit for bit.  With
+ *   jac_async_steps the matrix is made on a worker thread and a step is two
+ *   RHS evaluations and two triangular solves (hard real time on two cores).
  * Not thread-safe: one simulation per thread; several simulations of the
- * same model may run in parallel.
+ * same model may run in parallel.  With jac_async_steps > 0 a simulation
+ * runs one worker thread of its own (started at the first fixed step, ended
+ * by edl_sim_free); the caller's thread is the only one that calls in.
  */
 #ifndef EDL_SIM_H
 #define EDL_SIM_H
@@ -71,6 +75,17 @@ typedef struct {
                               again with the whole Jacobian.  Default 1: all of it every
                               step; values < 1 count as 1 */
     edl_trace_coupling trace_coupling; /* default EDL_TRACE_AUTO */
+    int jac_async_steps; /* fixed step only: L > 0 makes the step's matrix I - g H W on a
+                            worker thread with a model instance of its own: the FD Jacobian
+                            at the state of every L-th step and its KLU refactorisation,
+                            taken into use L steps later (W is L..2L-1 steps old; a W-method
+                            is of order 2 with any matrix).  The step that hands over waits
+                            for the worker if it is late, so results do not depend on the
+                            threads' timing (bit for bit); the worker needs about ncolors + 2
+                            RHS evaluations and a refactorisation per L steps.  A step that
+                            looks unstable, or one shorter than H, is taken with a fresh
+                            matrix on the caller's thread (fixed_retries).  0 (default):
+                            off; not with jac_refresh_steps > 1 */
 } edl_sim_options;
 
 void edl_sim_options_default(edl_sim_options *o);
@@ -79,7 +94,9 @@ typedef struct {
     long steps, rhs_evals, jac_evals, lin_setups, klu_factorizations, err_test_fails,
         nonlin_conv_fails, discards;
     double wall_time_s, sim_time_s;
-    long fixed_retries; /* fixed step, jac_refresh_steps > 1: steps taken again with the whole Jacobian */
+    long fixed_retries; /* fixed step, jac_refresh_steps > 1 or jac_async_steps > 0: steps taken
+                           (again) with a fresh whole Jacobian */
+    long async_waits;   /* jac_async_steps > 0: hand-overs at which the worker was not done yet */
 } edl_sim_stats;
 
 /* Instantiate every component (setup + initial states).  NULL on error

@@ -1,0 +1,204 @@
+/* test_sim_fixed_async — the fixed step with its matrix made on a worker
+ * thread (edl_sim_options.jac_async_steps).  Checks:
+ *  - the stiff chain of test_sim_fixed_refresh (h lambda ~ -30 at 1 ms)
+ *    with L = 1, 4, 16 stays within 2e-3 of p_a0 of a CVODE run at
+ *    rtol 1e-10, L = 4 within 1.5 times the error of the matrix made every
+ *    step plus 1e-4;
+ *  - one job every L steps (klu_factorizations: the first step's, the
+ *    worker's first and one a job, between
+ *    steps / L - 2 and steps / L + 2), and no step retaken but at the
+ *    start's transient;
+ *  - results identical bit for bit whether the worker is always late (no
+ *    pause between steps: the stepping thread waits at every hand-over) or
+ *    never (a pause of 1 ms between steps): what a step computes does not
+ *    depend on the threads' timing;
+ *  - no allocation within a step after the first, on either thread (counted
+ *    over glibc's entries; not under ASan);
+ *  - a model whose Jacobian changes with instance memory (test.switch_decay:
+ *    k 1 -> 2e4 1/s in step_completed at t = 0.5 s, k h = 20): the worker
+ *    replays the accepted steps, so at most one step is retaken (the one
+ *    at the switch, made with the old mode's matrix) and the run ends
+ *    within 1e-6 of x_inf; a worker that did not replay would hand over the
+ *    old mode's matrix at every job;
+ *  - the options: L < 0 and L with jac_refresh_steps > 1 are refused. */
+#include <time.h>
+#include "check.h"
+#include "edl/sim.h"
+
+#include "alloc_count.h"
+
+static const char *chain =
+    "components:\n"
+    "  a: {plugin: edl.volume, V: 0.01, p_init: 5.0e5, T_init: 400}\n"
+    "  b: {plugin: edl.volume, V: 2.0e-5, p_init: 2.0e5, T_init: 300}\n"
+    "  c: {plugin: edl.volume, V: 0.005, p_init: 1.5e5, T_init: 300}\n"
+    "  o1: {plugin: edl.orifice, A: 2.0e-5, Cd: 0.8}\n"
+    "  o2: {plugin: edl.orifice, A: 3.0e-5, Cd: 0.8}\n"
+    "  o3: {plugin: edl.orifice, A: 1.5e-5, Cd: 0.8}\n"
+    "  amb: {plugin: edl.ambient, p: 1.0e5, T: 300}\n"
+    "connections:\n  - [a.port, o1.a]\n  - [o1.b, b.port, o2.a]\n  - [o2.b, c.port, o3.a]\n  - [o3.b, amb.port]\n"
+    "outputs: {p_a: a.p, p_b: b.p, p_c: c.p, T_b: b.T}\n";
+
+static const char *decay =
+    "components:\n"
+    "  d: {plugin: test.switch_decay, k1: 1.0, k2: 2.0e4, t_sw: 0.5, x_inf: 0.25}\n"
+    "outputs: {y: d.y}\n";
+
+#define NROW 101 /* every 10 ms over 1 s */
+#define NY 4
+typedef struct { double y[NROW][NY]; int n; } rows;
+
+static int keep(void *u, double t, const double *y, int ny) {
+    rows *r = u;
+    (void)t;
+    if (r->n < NROW && ny == NY) memcpy(r->y[r->n++], y, sizeof r->y[0]);
+    return 0;
+}
+
+static void pause_1ms(void) {
+    struct timespec ts = {0, 1000000};
+    nanosleep(&ts, NULL);
+}
+
+/* fixed step 1 ms over 1 s with L (0: the matrix every step), step by step,
+ * pausing 1 ms between steps if paced; rows every 10 ms */
+static rows run_fixed(const edl_model *m, edl_log *log, int L, int paced, edl_sim_stats *st, long *allocs) {
+    rows r = {{{0}}, 0};
+    edl_sim_options o;
+    edl_sim_options_default(&o);
+    o.init = EDL_INIT_GIVEN;
+    o.fixed_step = 1e-3;
+    o.jac_async_steps = L;
+    edl_sim *s = edl_sim_create(m, &o, log);
+    int ok = s && edl_sim_initialize(s, 0.0) == 0;
+    if (ok) keep(&r, 0.0, edl_sim_outputs(s), NY);
+    *allocs = 0;
+    for (int k = 1; ok && k <= 1000; k++) {
+#if ALLOC_COUNTING
+        alloc_armed = k > 1; /* the first step sets the solver and the worker up */
+#endif
+        ok = edl_sim_advance(s, k * 1e-3) == 0;
+#if ALLOC_COUNTING
+        alloc_armed = 0;
+#endif
+        if (ok && k % 10 == 0) keep(&r, k * 1e-3, edl_sim_outputs(s), NY);
+        if (paced) pause_1ms();
+    }
+#if ALLOC_COUNTING
+    *allocs = alloc_count;
+    alloc_count = 0;
+#endif
+    CHECK(ok && r.n == NROW, "fixed step with jac_async_steps %d runs (%d rows)", L, r.n);
+    if (s) edl_sim_get_stats(s, st);
+    edl_sim_free(s);
+    return r;
+}
+
+static double err(const rows *a, const rows *ref) {
+    double e = 0;
+    for (int i = 0; i < ref->n && i < a->n; i++)
+        for (int j = 0; j < 3; j++) e = fmax(e, fabs(a->y[i][j] - ref->y[i][j]) / 5.0e5);
+    return e;
+}
+
+static void check_switch(edl_registry *reg, edl_log *log) {
+    edl_model *m = edl_model_parse(decay, strlen(decay), "decay.yaml", ".", reg, log);
+    CHECK(m != NULL, "the switching decay parses");
+    if (!m) return;
+    edl_sim_options o;
+    edl_sim_options_default(&o);
+    o.init = EDL_INIT_GIVEN;
+    o.fixed_step = 1e-3;
+    o.jac_async_steps = 4;
+    edl_sim *s = edl_sim_create(m, &o, log);
+    int ok = s && edl_sim_initialize(s, 0.0) == 0;
+    double y_before = 0;
+    for (int k = 1; ok && k <= 1000; k++) {
+        ok = edl_sim_advance(s, k * 1e-3) == 0;
+        if (k == 499) y_before = edl_sim_outputs(s)[0];
+    }
+    edl_sim_stats st;
+    if (s) edl_sim_get_stats(s, &st);
+    double y = ok ? edl_sim_outputs(s)[0] : NAN;
+    /* before the switch x = x_inf + 0.75 exp(-t) (k1 = 1/s) */
+    double y_exact = 0.25 + 0.75 * exp(-0.499);
+    printf("switch_decay, L = 4: x(0.499) = %.9f (exact %.9f), x(1) = %.3g, %ld steps retaken, %ld jobs waited for\n",
+           y_before, y_exact, y, ok ? st.fixed_retries : -1, ok ? st.async_waits : -1);
+    CHECK(ok, "the switching decay runs");
+    CHECK(fabs(y_before - y_exact) < 1e-6, "before the switch: the exact decay (%.9f vs %.9f)", y_before, y_exact);
+    CHECK(fabs(y - 0.25) < 1e-6, "after the switch: decayed to x_inf (%.9f)", y);
+    CHECK(ok && st.fixed_retries >= 1 && st.fixed_retries <= 1,
+          "one step retaken, at the switch: the worker replays the mode (%ld)", ok ? st.fixed_retries : -1);
+    edl_sim_free(s);
+    edl_model_free(m);
+}
+
+int main(void) {
+    int verbose = 0;
+    edl_log log = {edl_log_stderr, &verbose, 0};
+    edl_registry *reg = edl_registry_create(&log);
+    edl_registry_load_dir(reg, "build/plugins");
+    edl_registry_load_dir(reg, "build/test-plugins");
+    edl_model *m = edl_model_parse(chain, strlen(chain), "chain.yaml", ".", reg, &log);
+    CHECK(m != NULL, "model parses");
+    if (!m) return check_done();
+
+    static rows ref;
+    edl_sim_options o;
+    edl_sim_options_default(&o);
+    CHECK(o.jac_async_steps == 0, "default: no worker (%d)", o.jac_async_steps);
+    o.init = EDL_INIT_GIVEN;
+    o.rtol = o.atol = 1e-10;
+    edl_sim *s = edl_sim_create(m, &o, &log);
+    CHECK(s && edl_sim_initialize(s, 0.0) == 0 && edl_sim_run(s, 0.01, 1.0, keep, &ref, NULL) == 0 && ref.n == NROW,
+          "reference runs (%d rows)", ref.n);
+    edl_sim_free(s);
+
+    edl_sim_stats st0, st1, st4, st16, st4p;
+    long al0, al1, al4, al16, al4p;
+    static rows r0, r1, r4, r16, r4p;
+    r0 = run_fixed(m, &log, 0, 0, &st0, &al0);
+    r1 = run_fixed(m, &log, 1, 0, &st1, &al1);
+    r4 = run_fixed(m, &log, 4, 0, &st4, &al4);
+    r16 = run_fixed(m, &log, 16, 0, &st16, &al16);
+    r4p = run_fixed(m, &log, 4, 1, &st4p, &al4p);
+    double e0 = err(&r0, &ref), e1 = err(&r1, &ref), e4 = err(&r4, &ref), e16 = err(&r16, &ref);
+    printf("max |p - p_ref| / p_a0: every step %.3g, L=1 %.3g, L=4 %.3g, L=16 %.3g; factorisations %ld %ld %ld %ld; "
+           "retaken %ld %ld %ld; waited for %ld %ld (unpaced L=1, 4), %ld (paced L=4); allocations in steps %ld %ld %ld "
+           "%ld\n",
+           e0, e1, e4, e16, st0.klu_factorizations, st1.klu_factorizations, st4.klu_factorizations,
+           st16.klu_factorizations, st1.fixed_retries, st4.fixed_retries, st16.fixed_retries, st1.async_waits,
+           st4.async_waits, st4p.async_waits, al1, al4, al16, al4p);
+    CHECK(e1 < 2e-3 && e4 < 2e-3 && e16 < 2e-3, "within 2e-3 of the reference (%.3g %.3g %.3g)", e1, e4, e16);
+    CHECK(e4 <= 1.5 * e0 + 1e-4, "L = 4 about as accurate as the matrix made every step (%.3g vs %.3g)", e4, e0);
+    long steps = st4.steps;
+    CHECK(steps == 1000 && st0.klu_factorizations == 1000, "1000 steps, a factorisation each without the worker");
+    /* the first step's matrix and the worker's first, then one a job */
+    CHECK(labs(st4.klu_factorizations - steps / 4) <= 2 && labs(st16.klu_factorizations - steps / 16) <= 2,
+          "one factorisation every L steps (%ld for L = 4, %ld for L = 16)", st4.klu_factorizations,
+          st16.klu_factorizations);
+    /* b's pressure settles within 3 ms of the start: a matrix one step old
+     * there exceeds the stage-difference bound (steps 2 and 3) */
+    CHECK(st1.fixed_retries <= 3 && st4.fixed_retries <= 3 && st16.fixed_retries <= 3,
+          "at most the start's steps retaken (%ld %ld %ld)", st1.fixed_retries, st4.fixed_retries, st16.fixed_retries);
+    CHECK(r4.n == r4p.n && memcmp(r4.y, r4p.y, sizeof r4.y) == 0,
+          "identical bit for bit with and without pauses between steps");
+#if ALLOC_COUNTING
+    CHECK(al1 == 0 && al4 == 0 && al16 == 0 && al4p == 0, "no allocation within a step (%ld %ld %ld %ld)", al1, al4,
+          al16, al4p);
+#endif
+
+    edl_sim_options_default(&o);
+    o.fixed_step = 1e-3;
+    o.jac_async_steps = -1;
+    edl_log quiet = {NULL, NULL, 0};
+    CHECK(edl_sim_create(m, &o, &quiet) == NULL && quiet.nerrors == 1, "jac_async_steps < 0 refused");
+    o.jac_async_steps = 4;
+    o.jac_refresh_steps = 8;
+    CHECK(edl_sim_create(m, &o, &quiet) == NULL && quiet.nerrors == 2, "jac_async_steps with jac_refresh_steps refused");
+
+    check_switch(reg, &log);
+    edl_model_free(m);
+    edl_registry_free(reg);
+    return check_done();
+}
