@@ -3,13 +3,14 @@
  *
  *   bench_run MODEL --cycle IN.csv [--rtol R] [--atol A] [--error-norm rms|max] [--max-order Q]
  *             [--fixed-step H] [--jac-refresh-steps R] [--jac-async-steps L] [--max-step H] [--dt-out S] [--t-end T] [--init-given]
- *             [--out OUT.csv] [--json FILE]
+ *             [--warm-start T] [--reps N] [--pace] [--out OUT.csv] [--json FILE]
  *
  * Variable step: edl_sim_run with a row callback that copies the outputs into
  * memory allocated before the run (no I/O in the timed part).
  * Fixed step: edl_sim_advance one step H at a time, each step timed with
  * CLOCK_MONOTONIC into a preallocated array (percentiles in the JSON);
- * outputs every dt_out between steps, outside the step times.
+ * outputs every dt_out between steps, outside the step times.  --pace: each
+ * step starts at its real time (a hard real-time loop polling the clock).
  *
  * Allocation check: this executable defines malloc/calloc/realloc/free (and
  * the aligned forms) over glibc's __libc_* entries, so every allocation of
@@ -86,13 +87,19 @@ static double pct(const double *sorted, long n, double p) {
 static void usage(void) {
     fprintf(stderr, "usage: bench_run MODEL --cycle IN.csv [--rtol R] [--atol A] [--error-norm rms|max] [--max-order Q]\n"
                     "                 [--fixed-step H] [--jac-refresh-steps R] [--jac-async-steps L] [--max-step H]\n"
-                    "                 [--dt-out S] [--t-end T] [--init-given] [--warm-start T] [--reps N]\n"
+                    "                 [--dt-out S] [--t-end T] [--init-given] [--warm-start T] [--reps N] [--pace]\n"
                     "                 [--out OUT.csv] [--json FILE]\n");
 }
 
 /* One fixed-step run from the simulation's current time to t1, step by step
  * through edl_sim_advance; step times into tw/tc (wall, thread CPU), rows
  * every dt_out.  Returns the solver status; *nsteps, *allocs set. */
+/* --pace: each step starts at its real time (t0 + k H after the first),
+ * waited for by polling the clock as a hard real-time loop on a core of its
+ * own would; steps that end after the next one is due are overruns. */
+static int pace;
+static long overruns;
+
 static int run_fixed(edl_sim *s, double h, double t1, double dt_out, rows *r, double *tw, double *tc, long *nsteps,
                      long *allocs) {
     int ny = r->ny, rc = 0;
@@ -105,14 +112,22 @@ static int run_fixed(edl_sim *s, double h, double t1, double dt_out, rows *r, do
      * steps drifts from t0 + k h by rounding, a step count does not */
     long per_row = fabs(dt_out / h - floor(dt_out / h + 0.5)) < 1e-9 ? (long)floor(dt_out / h + 0.5) : 0;
     alloc_count = 0;
+    double due = 0;
     while (!rc && k < kmax && edl_sim_time(s) < t1 - tol) {
         double target = edl_sim_time(s) + h; /* one step of exactly h, as edl_sim_run takes them */
         if (target > t1) target = t1;
         /* the first step sets the solver up (allocates): outside the count and the times */
         if (k == 1) { alloc_armed = 1; alloc_count = 0; }
+        if (pace && k >= 1) {
+            while (wall() < due) {}
+        }
         double a = wall(), ac = clk(CLOCK_THREAD_CPUTIME_ID);
         rc = edl_sim_advance(s, target);
         double bc = clk(CLOCK_THREAD_CPUTIME_ID), b = wall();
+        if (pace) {
+            due = (k >= 1 ? due : a) + h;
+            if (k >= 1 && b > due) overruns++;
+        }
         if (k >= 1) { tw[n] = b - a; tc[n++] = bc - ac; }
         k++;
         if (per_row > 0 ? k % per_row == 0 : edl_sim_time(s) >= next_out - tol) {
@@ -160,6 +175,7 @@ int main(int argc, char **argv) {
         else if (!strcmp(a, "--t-end") && has) t_end = atof(argv[++i]);
         else if (!strcmp(a, "--warm-start") && has) warm = atof(argv[++i]);
         else if (!strcmp(a, "--reps") && has) reps = atoi(argv[++i]);
+        else if (!strcmp(a, "--pace")) pace = 1;
         else if (!strcmp(a, "--init-given")) o.init = EDL_INIT_GIVEN;
         else if (a[0] != '-' && !model_path) model_path = a;
         else { usage(); return 2; }
@@ -308,8 +324,8 @@ int main(int argc, char **argv) {
             st.steps, st.rhs_evals, st.jac_evals, st.lin_setups, st.klu_factorizations, st.err_test_fails,
             st.nonlin_conv_fails, st.discards, st.fixed_retries, st.async_waits);
     fprintf(j, " \"allocs_run\": %ld, \"allocs_in_steps\": %ld, \"reps_in_process\": %d, "
-               "\"identical_in_process\": %d, \"warm_start\": %g,\n",
-            allocs_run, allocs_in_steps, reps, identical_in_process, warm);
+               "\"identical_in_process\": %d, \"warm_start\": %g, \"paced\": %d, \"overruns\": %ld,\n",
+            allocs_run, allocs_in_steps, reps, identical_in_process, warm, pace, overruns);
     const char *names[4] = {"step_us", "step_cpu_us", "step_us_min", "step_cpu_us_min"};
     double *arrs[4] = {step_t, step_c, min_t, min_c};
     for (int which = 0; which < 4 && nsteps > 0; which++) {

@@ -15,6 +15,12 @@ Cases
   <engine>_fixed_1ms_refresh8  the same with the Jacobian refreshed over 8 steps
                            (--jac-refresh-steps 8; fixed_retries: steps taken again with
                            the whole Jacobian)
+  <engine>_fixed_1ms_async32   the matrix made on a worker thread every 32 steps
+                           (--jac-async-steps 32), steps back to back: the step's own cost
+                           (async_waits: hand-overs at which the worker was late)
+  <engine>_fixed_1ms_async4_paced  every 4 steps, each step started at its real time
+                           (--pace: the hard real-time loop) over PACED_WINDOW s; also run
+                           once back to back, which must give the same output byte for byte
   <engine>_reference       rtol = atol = 1e-8, run once (cached while its inputs are unchanged): the reference
   scaling_<family>_N       generated networks of N branches (see scaling_model)
 
@@ -46,6 +52,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 # BDF orders up to 2 (A-stable: at orders 3-5 truck13l's post-turbine pressure rang with
 # long steps).
 FAST = ["--rtol", "1e-4", "--atol", "1e-4", "--error-norm", "max", "--max-order", "2"]
+PACED_WINDOW = 10.0  # s of real time a repetition of a paced case takes
 
 
 def engines():
@@ -157,7 +164,7 @@ def median_case(name, exe, model, cycle, opts, reps, work, note=None):
     res["real_time_factor"] = res["sim_time_s"] / res["wall_time_s"] if res["wall_time_s"] > 0 else None
     res["real_time_factor_cpu"] = res["sim_time_s"] / res["cpu_time_s"] if res["cpu_time_s"] > 0 else None
     for k in ("steps", "rhs_evals", "jac_evals", "lin_setups", "klu_factorizations", "err_test_fails",
-              "nonlin_conv_fails", "allocs_run", "allocs_in_steps", "fixed_retries"):
+              "nonlin_conv_fails", "allocs_run", "allocs_in_steps", "fixed_retries", "async_waits", "overruns"):
         if k in r0:
             res[k] = r0[k]
     # peak memory: the program's own high-water mark (VmHWM); ru_maxrss of the child
@@ -376,7 +383,7 @@ def targets(results):
     out["truck13l_whtc_under_1s"] = best("truck13l_whtc", 1.0)
     out["we2011_20min_under_0.1s"] = best("we2011_steps", 0.1)
     for n, r in by.items():
-        fixed = n.endswith("_fixed_1ms") or n.endswith("_fixed_1ms_refresh8")
+        fixed = "_fixed_1ms" in n
         if fixed and not ok(r):
             out[n] = "FAILED: %s" % " ".join(r.get("error") or [])
         if fixed and ok(r) and "step_us" in r:
@@ -392,9 +399,15 @@ def targets(results):
             if r.get("fixed_retries"):
                 out[n + "_retries"] = "%d steps taken again with the whole Jacobian (%.3f %% of %d)" % (
                     r["fixed_retries"], 100.0 * r["fixed_retries"] / max(r["steps"], 1), r["steps"])
-            out[n + "_bit_identical"] = "%s (two processes: %s, repetitions in one process: %s)" % (
-                "MET" if r.get("identical_runs") and r.get("identical_in_process", 1) != 0 else "NOT MET",
-                r.get("identical_runs"), {1: True, 0: False}.get(r.get("identical_in_process"), "-"))
+            if r.get("async_waits"):
+                out[n + "_async_waits"] = "%d hand-overs waited for the worker" % r["async_waits"]
+            if r.get("overruns"):
+                out[n + "_overruns"] = "%d steps ended after the next was due" % r["overruns"]
+            same = r.get("identical_runs") and r.get("identical_in_process", 1) != 0 and r.get("identical_unpaced", 1)
+            out[n + "_bit_identical"] = "%s (two processes: %s, repetitions in one process: %s%s)" % (
+                "MET" if same else "NOT MET", r.get("identical_runs"),
+                {1: True, 0: False}.get(r.get("identical_in_process"), "-"),
+                ", back to back: %s" % r["identical_unpaced"] if "identical_unpaced" in r else "")
             e = r.get("accuracy", {}).get("max_err_pct")
             out[n + "_within_1pct"] = "n/a" if e is None else "%.3f %% (%s) -> %s" % (
                 e, r["accuracy"]["worst_signal"], "MET" if e <= 1.0 else "NOT MET")
@@ -486,6 +499,14 @@ def main():
                 opts += ["--t-end", "%g" % (t0 + 20.0)]
             cases.append((e["name"] + "_fixed_1ms", opts, 2))
             cases.append((e["name"] + "_fixed_1ms_refresh8", opts + ["--jac-refresh-steps", "8"], 2))
+            cases.append((e["name"] + "_fixed_1ms_async32", opts + ["--jac-async-steps", "32"], 2))
+            popts = [o for o in opts]
+            paced_end = t0 + (e["fixed_warm"] or 0.0) + PACED_WINDOW
+            if "--t-end" in popts:
+                popts[popts.index("--t-end") + 1] = "%g" % paced_end
+            else:
+                popts += ["--t-end", "%g" % paced_end]
+            cases.append((e["name"] + "_fixed_1ms_async4_paced", popts + ["--jac-async-steps", "4", "--pace"], 2))
         if "engines" in only and e.get("only") != "fixed":
             lcp = linear_cp_variant(e["model"], work)
             if lcp:
@@ -494,6 +515,12 @@ def main():
             name, opts, k = case[:3]
             model = case[3] if len(case) > 3 else e["model"]
             r = median_case(name, exe, model, e["cycle"], opts, k, work, e.get("note"))
+            if "--pace" in opts and r.get("status", 0) == 0:
+                # the same steps back to back: the worker's timing differs, the output must not
+                out, js = os.path.join(work, name + ".unpaced.csv"), os.path.join(work, name + ".unpaced.json")
+                u = run_once(exe, model, e["cycle"], [o for o in opts if o != "--pace"] + ["--reps", "1"], out, js)
+                with open(r["_out"], "rb") as a_, open(out, "rb") as b_:
+                    r["identical_unpaced"] = u.get("status", 0) == 0 and a_.read() == b_.read()
             if r.get("status", 0) == 0 and ref and ref.get("status", 0) == 0:
                 acc = error_vs(ref["_out"], r["_out"])
                 if acc:

@@ -83,6 +83,9 @@ def main(argv=None):
     sv.add_argument("--fixed-step", type=float, metavar="H", help="fixed-step mode with this step [s] (e.g. 0.001)")
     sv.add_argument("--jac-refresh-steps", type=int, metavar="R",
                     help="fixed step: the Jacobian refreshed over R steps (cheaper steps, default 1)")
+    sv.add_argument("--jac-async-steps", type=int, metavar="L",
+                    help="fixed step: the matrix made on a worker thread every L steps (steps of two RHS "
+                         "evaluations and two solves; needs a second core)")
     sv.add_argument("--rtol", type=float, help="CVODE relative tolerance")
     sv.add_argument("--atol", type=float, help="CVODE absolute tolerance, a fraction of each state's nominal")
     sv.add_argument("--error-norm", choices=("rms", "max"), help="CVODE error norm")
@@ -118,7 +121,7 @@ def main(argv=None):
         return fail(f"cannot open {a.interface} bus '{a.channel}': {e}")
     try:
         try:
-            solver = {k: getattr(a, k) for k in ("fixed_step", "jac_refresh_steps", "rtol", "atol", "error_norm",
+            solver = {k: getattr(a, k) for k in ("fixed_step", "jac_refresh_steps", "jac_async_steps", "rtol", "atol", "error_norm",
                                                  "max_order", "trace_coupling") if getattr(a, k) is not None}
             br = Bridge(bus, a.profile, model=a.model, dbc=a.dbc, mode=a.mode, speed=a.speed, initial=initial,
                         command_timeout=a.timeout, rates=rates, log_file=a.log, results_file=a.results,

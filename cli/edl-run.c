@@ -2,9 +2,11 @@
  *   edl-run MODEL --cycle IN.csv --out OUT.csv [--dt-out S] [--rtol R]
  *           [--atol A] [--fixed-step H] [--max-step H] [--t-end T]
  *           [--init FILE | --init-given] [--error-norm rms|max] [--max-order Q]
- *           [--jac-refresh-steps R] [--stats-json FILE] [--quiet]
+ *           [--jac-refresh-steps R | --jac-async-steps L] [--stats-json FILE] [--quiet]
  * --jac-refresh-steps R (fixed step): the Jacobian refreshed over R steps, a
  * share of its colours each step (default 1: all of it every step).
+ * --jac-async-steps L (fixed step): the step's matrix made on a worker thread
+ * every L steps (edl_sim_options.jac_async_steps).
  * Exit: 0 ok; 1 bad input (model, cycle, options); 2 usage; 3 no steady
  * state; 4 solver failure (results so far kept); 130 interrupted. */
 #include <jansson.h>
@@ -66,7 +68,7 @@ static void usage(void) {
     fprintf(stderr,
             "usage: edl-run MODEL --cycle IN.csv --out OUT.csv [--dt-out S] [--rtol R] [--atol A]\n"
             "               [--fixed-step H] [--max-step H] [--t-end T] [--init FILE | --init-given]\n"
-            "               [--error-norm rms|max] [--max-order Q] [--jac-refresh-steps R]\n"
+            "               [--error-norm rms|max] [--max-order Q] [--jac-refresh-steps R | --jac-async-steps L]\n"
             "               [--trace-coupling auto|full] [--stats-json FILE] [--quiet]\n");
 }
 
@@ -100,6 +102,15 @@ int main(int argc, char **argv) {
                 return 2;
             }
             o.jac_refresh_steps = (int)r;
+        }
+        else if (!strcmp(a, "--jac-async-steps")) {
+            double r = 0;
+            NEXT_D(r);
+            if (!(r >= 1 && r <= 1e6) || r != (int)r) {
+                tool_fail("edl-run", "--jac-async-steps: expected an integer >= 1, got '%s'", argv[i]);
+                return 2;
+            }
+            o.jac_async_steps = (int)r;
         }
         else if (!strcmp(a, "--error-norm") && has) {
             const char *v = argv[++i];

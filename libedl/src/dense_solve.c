@@ -1,18 +1,31 @@
-/* dense_solve.c — x = D Minv D^-1 b with a dense inverse, the fixed step's
- * solve when its matrix is made on the worker (sim_solve.c, async).
+/* dense_solve.c — the async fixed step's dense mode: the inverse of the
+ * step's matrix by LAPACK (dgetrf + dgetri), and the step's solves as
+ * products with it.
  *
- * Why not KLU's triangular solves there: at a hundred states the factors of
- * I - g h J are 40 % full (truck13l: 3 912 entries of 10 201) and KLU's
- * solve spends about 11 instructions an entry (44 k a solve, 5 us); the
- * product with the inverse is the same n^2 multiply-adds in unit-stride
- * blocks a vector unit takes eight at a time (0.9 us with AVX-512, 3.8 us
- * with SSE2 on the project's machines).  Why not BLAS dgemv: OpenBLAS
- * (Debian's) splits a product of this size over its own thread pool, which
- * would compete with the worker for the second core of a real-time set-up.
- * The columns are padded to a multiple of DENSE_BLOCK rows so that the
- * inner loop has a fixed trip count every compiler vectorises at -O2;
- * target_clones picks AVX-512 / AVX2 at load time where GCC offers it. */
+ * Why: at a hundred states the factors of I - g h J are 40 % full
+ * (truck13l EECU: 3 912 entries of 10 201) and KLU's solve spends about 11
+ * instructions an entry (44 k a solve, 5 us); the product with the inverse
+ * is the same n^2 multiply-adds in unit-stride blocks a vector unit takes
+ * eight at a time (0.9 us with AVX-512, 3.8 us with SSE2 on the project's
+ * machines).  The inverse costs the worker dgetrf + dgetri (OpenBLAS, one
+ * thread: 53 + 125 us at n = 101; KLU solves with the identity took 450 us).
+ * The product is not BLAS dgemv: OpenBLAS splits one of this size over its
+ * threads, which would compete with the worker for the second core of a
+ * real-time set-up; the worker sets OpenBLAS to one thread for the same
+ * reason (edl__dense_single_thread).  The columns are padded to a multiple
+ * of DENSE_BLOCK rows so that the inner loop has a fixed trip count every
+ * compiler vectorises at -O2; target_clones picks AVX-512 / AVX2 at load
+ * time where GCC offers it. */
+#define _GNU_SOURCE
+#include <dlfcn.h>
+#include <stdlib.h>
+#include <string.h>
 #include "sim_impl.h"
+
+/* LAPACK's Fortran interface (Debian's liblapack3 and OpenBLAS: 32-bit
+ * integers) */
+void dgetrf_(const int *m, const int *n, double *a, const int *lda, int *ipiv, int *info);
+void dgetri_(const int *n, double *a, const int *lda, const int *ipiv, double *work, const int *lwork, int *info);
 
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
 #define DENSE_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
@@ -22,16 +35,56 @@
 
 int edl__dense_ld(int n) { return (n + DENSE_BLOCK - 1) / DENSE_BLOCK * DENSE_BLOCK; }
 
+void edl__dense_single_thread(void) {
+    void (*set)(int) = (void (*)(int))dlsym(RTLD_DEFAULT, "openblas_set_num_threads");
+    if (set) set(1);
+}
+
+int edl__dense_ws_init(edl__dense_ws *w, int n) {
+    memset(w, 0, sizeof *w);
+    w->n = n;
+    w->ld = edl__dense_ld(n);
+    int query = -1, info = 0, ipiv0 = 0;
+    double a0 = 0, opt = 0;
+    dgetri_(&w->n, &a0, &w->ld, &ipiv0, &opt, &query, &info); /* workspace query */
+    w->nwork = opt > n ? (int)opt : n;
+    w->ipiv = malloc(((size_t)n + 1) * sizeof(int));
+    w->work = malloc(((size_t)w->nwork + 1) * sizeof(double));
+    w->y = malloc(((size_t)w->ld + 1) * sizeof(double));
+    return w->ipiv && w->work && w->y ? 0 : -1;
+}
+
+void edl__dense_ws_free(edl__dense_ws *w) {
+    if (!w) return;
+    free(w->ipiv);
+    free(w->work);
+    free(w->y);
+}
+
+int edl__dense_invert(edl__dense_ws *w, SUNMatrix M, const double *nominal, double *minv) {
+    const sunindextype *cp = SUNSparseMatrix_IndexPointers(M), *ri = SUNSparseMatrix_IndexValues(M);
+    const double *v = SUNSparseMatrix_Data(M);
+    int n = w->n, ld = w->ld, info = 0;
+    memset(minv, 0, (size_t)ld * n * sizeof(double));
+    for (int j = 0; j < n; j++) /* D^-1 M D, as KLU is handed it (scaled_klu) */
+        for (sunindextype k = cp[j]; k < cp[j + 1]; k++) minv[(size_t)j * ld + ri[k]] = v[k] * nominal[j] / nominal[ri[k]];
+    dgetrf_(&n, &n, minv, &ld, w->ipiv, &info);
+    if (info) return -1;
+    dgetri_(&n, minv, &ld, w->ipiv, w->work, &w->nwork, &info);
+    return info ? -1 : 0;
+}
+
 DENSE_CLONES
-void edl__dense_solve(int n, const double *restrict minv, const double *restrict nominal, const double *b, double *x,
-                      double *restrict work) {
-    int ld = edl__dense_ld(n), nb = ld / DENSE_BLOCK;
-    for (int i = 0; i < ld; i++) work[i] = 0.0;
+void edl__dense_solve(const edl__dense_ws *w, const double *restrict minv, const double *restrict nominal,
+                      const double *b, double *x) {
+    int n = w->n, ld = w->ld, nb = ld / DENSE_BLOCK;
+    double *restrict y = w->y;
+    for (int i = 0; i < ld; i++) y[i] = 0.0;
     for (int j = 0; j < n; j++) {
         const double *restrict c = minv + (size_t)j * ld;
         double bj = b[j] / nominal[j];
         for (int q = 0; q < nb; q++)
-            for (int k = 0; k < DENSE_BLOCK; k++) work[DENSE_BLOCK * q + k] += c[DENSE_BLOCK * q + k] * bj;
+            for (int k = 0; k < DENSE_BLOCK; k++) y[DENSE_BLOCK * q + k] += c[DENSE_BLOCK * q + k] * bj;
     }
-    for (int i = 0; i < n; i++) x[i] = work[i] * nominal[i];
+    for (int i = 0; i < n; i++) x[i] = y[i] * nominal[i];
 }

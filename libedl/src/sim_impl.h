@@ -24,6 +24,9 @@ typedef struct {
     unsigned char **flows;    /* the FLOW ports' own flow buffers */
 } sim_node;
 
+/* dense_solve.c: LAPACK's workspace for n states and the solve's vector */
+typedef struct { int n, ld, nwork; int *ipiv; double *work, *y; } edl__dense_ws;
+
 struct edl_sim {
     const edl_model *m;
     edl_log *log;
@@ -100,7 +103,7 @@ struct edl_sim {
     long fk;                  /* fixed steps since the matrix was last made on this thread */
     int job_stale;            /* the posted job is older than the matrix made here since: dropped */
     double *minv, *minv_back; /* dense mode: inverses of the front and back matrix (dense_solve.c); NULL: KLU */
-    double *dense_work;
+    edl__dense_ws *dense;     /* dense mode: LAPACK's workspace (also in the worker's simulation) */
     /* failure attribution */
     int fail_comp, fail_state; double fail_t; edl_status fail_status;
     int fail_negative;        /* the failing state went below zero (else non-finite) */
@@ -139,26 +142,31 @@ void edl__inputs_at(edl_sim *s, double t);
 void edl__fail_message(edl_sim *s, const char *what);
 
 /* The fixed step's matrix M = I - g h J(t, x) (ROS2's g, J by coloured FD at
- * the current inputs) into A (the system's pattern) and its factorisation
- * on LS; strict: refuse a near-singular M (-1) rather than factorise it
- * with new pivots, which allocates.  0 ok, -1 failure. */
+ * the current inputs) into A (the system's pattern), then its inverse into
+ * minv if not NULL (dense mode, s->dense), else its factorisation on LS;
+ * strict: refuse a near-singular M (-1) rather than factorise it with new
+ * pivots, which allocates.  0 ok, -1 failure. */
 int edl__fixed_matrix(edl_sim *s, double t, const double *x, double h, SUNMatrix A, SUNLinearSolver LS,
-                      int strict);
+                      int strict, double *minv);
 /* The instances' step_completed at (t, x), after an evaluation there. */
 void edl__step_completed(edl_sim *s, double t, const double *x);
 
-/* ---- dense_solve.c: the async fixed step's solve with a dense inverse ---- */
+/* ---- dense_solve.c: the async fixed step's dense mode --------------------- */
 #define DENSE_BLOCK 8
 /* Rows a dense inverse's column takes: n rounded up to DENSE_BLOCK (the
  * padding rows zero). */
 int edl__dense_ld(int n);
-/* x = D Minv (D^-1 b), D = diag(nominal): Minv the inverse of the nominal-
- * scaled matrix (scaled_klu), column-major with leading dimension
- * edl__dense_ld(n); work holds that many doubles.  x may be b. */
-void edl__dense_solve(int n, const double *minv, const double *nominal, const double *b, double *x, double *work);
-/* The inverse of LS's factorised matrix (nominal-scaled, as the fixed step
- * made it) into minv by KLU solves with the identity; 0 ok (sim_solve.c). */
-int edl__fixed_inverse(SUNLinearSolver LS, int n, double *minv);
+/* LAPACK's workspace for n states and the solve's vector (edl_sim.dense). */
+int edl__dense_ws_init(edl__dense_ws *w, int n); /* 0 ok; free with edl__dense_ws_free either way */
+void edl__dense_ws_free(edl__dense_ws *w);
+/* OpenBLAS (if it is the BLAS) to one thread: process-wide. */
+void edl__dense_single_thread(void);
+/* minv = (D^-1 M D)^-1, D = diag(nominal), M sparse (the system's
+ * pattern); column-major with leading dimension edl__dense_ld(n), the
+ * padding rows zero.  0 ok, -1 M singular. */
+int edl__dense_invert(edl__dense_ws *w, SUNMatrix M, const double *nominal, double *minv);
+/* x = D minv (D^-1 b); x may be b. */
+void edl__dense_solve(const edl__dense_ws *w, const double *minv, const double *nominal, const double *b, double *x);
 
 /* ---- sim_worker.c: the fixed step's matrix on a second thread -------------
  * A worker owns a simulation of the same model (its own instances and

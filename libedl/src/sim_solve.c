@@ -134,22 +134,6 @@ static int sls_free(SUNLinearSolver S) {
     return 0;
 }
 
-#if defined(SUNDIALS_INT64_T)
-#define edl_klu_solve klu_l_solve
-#else
-#define edl_klu_solve klu_solve
-#endif
-
-int edl__fixed_inverse(SUNLinearSolver LS, int n, double *minv) {
-    scaled_ls *c = LS->content;
-    sun_klu_symbolic *sym = SUNLinSol_KLUGetSymbolic(c->klu);
-    sun_klu_numeric *num = SUNLinSol_KLUGetNumeric(c->klu);
-    int ld = edl__dense_ld(n);
-    memset(minv, 0, (size_t)ld * n * sizeof(double));
-    for (int j = 0; j < n; j++) minv[(size_t)j * ld + j] = 1.0;
-    return sym && num && edl_klu_solve(sym, num, ld, n, minv, SUNLinSol_KLUGetCommon(c->klu)) ? 0 : -1;
-}
-
 /* Entries KLU's solve runs through (L, U and the off-diagonal blocks) of
  * LS's factorisation; 0 before the first. */
 static double klu_solve_entries(SUNLinearSolver LS) {
@@ -656,9 +640,10 @@ static int fixed_jacobian(edl_sim *s, double h, const double *f0, int fresh, SUN
 #define ROS2_GAMMA (1.0 + 1.0 / sqrt(2.0))
 
 int edl__fixed_matrix(edl_sim *s, double t, const double *x, double h, SUNMatrix A, SUNLinearSolver LS,
-                      int strict) {
+                      int strict, double *minv) {
     if (edl__rhs(s, t, x, s->xdot) || fill_jac(s, t, x, s->xdot, A)) return -1;
     SUNMatScaleAddI(-(ROS2_GAMMA * h), A);
+    if (minv) return edl__dense_invert(s->dense, A, s->nominal, minv);
     sls_set_strict(LS, strict);
     int st = SUNLinSolSetup(LS, A);
     sls_set_strict(LS, 0);
@@ -675,7 +660,7 @@ static SUNLinearSolver front_LS(const edl_sim *s) {
 /* k = M^-1 r: with the dense inverse (dense mode) or KLU's factors. */
 static int fixed_solve(edl_sim *s, SUNMatrix A, SUNLinearSolver LS, const double *r, double *k) {
     if (s->minv) {
-        edl__dense_solve(s->n, s->minv, s->nominal, r, k, s->dense_work);
+        edl__dense_solve(s->dense, s->minv, s->nominal, r, k);
         return 0;
     }
     double *b = N_VGetArrayPointer(s->bv);
@@ -699,12 +684,16 @@ static int fixed_attempt(edl_sim *s, double h, int how) {
     if (how != FIX_KEEP) {
         if (fixed_jacobian(s, h, f0, how == FIX_FRESH, A)) return -1;
         SUNMatScaleAddI(-(ROS2_GAMMA * h), A); /* M = I - g h W */
-        /* a near-singular M from a partly aged W: retaken with a fresh one
-         * (fixed_step) rather than refactorised with new pivots (allocations) */
-        sls_set_strict(LS, s->fjac && how != FIX_FRESH);
-        st = SUNLinSolSetup(LS, A);
-        sls_set_strict(LS, 0);
-        if (st || (s->minv && edl__fixed_inverse(LS, n, s->minv))) return -1;
+        if (s->minv) {
+            st = edl__dense_invert(s->dense, A, s->nominal, s->minv);
+        } else {
+            /* a near-singular M from a partly aged W: retaken with a fresh one
+             * (fixed_step) rather than refactorised with new pivots (allocations) */
+            sls_set_strict(LS, s->fjac && how != FIX_FRESH);
+            st = SUNLinSolSetup(LS, A);
+            sls_set_strict(LS, 0);
+        }
+        if (st) return -1;
         s->st.lin_setups++;
         s->st.klu_factorizations++;
     }
@@ -825,18 +814,22 @@ static int start_async(edl_sim *s) {
         if (start(w)) return -1;
         edl__inputs_at(s, s->t);
         memcpy(w->in_val, s->in_val, (size_t)s->m->ninputs * sizeof(double));
-        if (edl__fixed_matrix(w, s->t, s->x, s->o.fixed_step, w->A, w->LS, 0)) {
+        if (edl__fixed_matrix(w, s->t, s->x, s->o.fixed_step, w->A, w->LS, 0, NULL)) {
             edl_logf(s->log, EDL_LOG_ERROR, "t = %g s: the worker's first matrix failed", s->t);
             return -1;
         }
         /* dense mode where the product with the inverse (n^2 entries, eight
          * at a time) beats KLU's solve (its entries one at a time) */
         if ((double)s->n * s->n <= DENSE_PER_KLU_ENTRY * klu_solve_entries(w->LS)) {
-            size_t nd = (size_t)edl__dense_ld(s->n);
-            s->minv = calloc(nd * s->n + 1, sizeof(double));
-            s->minv_back = calloc(nd * s->n + 1, sizeof(double));
-            s->dense_work = calloc(nd + 1, sizeof(double));
-            if (!s->minv || !s->minv_back || !s->dense_work) return -1;
+            size_t nd = (size_t)edl__dense_ld(s->n) * s->n + 1;
+            s->minv = calloc(nd, sizeof(double));
+            s->minv_back = calloc(nd, sizeof(double));
+            s->dense = malloc(sizeof *s->dense);
+            w->dense = malloc(sizeof *w->dense);
+            if (!s->minv || !s->minv_back || !s->dense || !w->dense || edl__dense_ws_init(s->dense, s->n) ||
+                edl__dense_ws_init(w->dense, s->n))
+                return -1;
+            edl__dense_single_thread(); /* its threads would take the cores the step and the worker run on */
         }
     } else {
         int late;

@@ -85,9 +85,8 @@ static void run_job(edl__worker *wk) {
     w->t = wk->t;
     /* strict: the refactorisation with the pivots of the first, no allocation;
      * a matrix they no longer suit is factorised anew, off the stepping thread */
-    wk->status = edl__fixed_matrix(w, w->t, w->x, wk->h, wk->A, wk->LS, 1);
-    if (wk->status) wk->status = edl__fixed_matrix(w, w->t, w->x, wk->h, wk->A, wk->LS, 0);
-    if (!wk->status && wk->minv) wk->status = edl__fixed_inverse(wk->LS, wk->n, wk->minv);
+    wk->status = edl__fixed_matrix(w, w->t, w->x, wk->h, wk->A, wk->LS, 1, wk->minv);
+    if (wk->status && !wk->minv) wk->status = edl__fixed_matrix(w, w->t, w->x, wk->h, wk->A, wk->LS, 0, NULL);
     wk->rhs_evals = w->st.rhs_evals - r0;
 }
 

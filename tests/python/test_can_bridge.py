@@ -427,6 +427,12 @@ def test_edl_can_cli_runs_and_reports(tmp_path):
     s = json.loads(st.read_text())
     assert s["solver"]["fixed_step"] == 0.001 and s["solver"]["jac_refresh_steps"] == 4
     assert s["counters"]["ticks"] == 50
+    # the hard real-time solver: the matrix made on a worker thread every 4 steps
+    p = run_tool("edl-can", "--interface", "virtual", "--channel", f"cli3-{os.getpid()}", "--duration", 0.5,
+                 "--speed", 5, "--status-json", st, "--fixed-step", 0.001, "--jac-async-steps", 4, timeout=120)
+    assert p.returncode == 0, p.stderr
+    s = json.loads(st.read_text())
+    assert s["solver"]["jac_async_steps"] == 4 and s["counters"]["ticks"] == 50
     bad = run_tool("edl-can", "--interface", "virtual", "--profile", "nonesuch", timeout=120)
     assert bad.returncode == 1 and "unknown profile 'nonesuch'" in bad.stderr
     bad = run_tool("edl-can", "--interface", "no_such_interface", timeout=120)

@@ -133,14 +133,16 @@ EDL_TRACE_AUTO, EDL_TRACE_FULL = 0, 1
 class SimOptions(Structure):
     _fields_ = [("rtol", c_double), ("atol", c_double), ("fixed_step", c_double),
                 ("max_step", c_double), ("init", c_int), ("error_norm", c_int),
-                ("max_order", c_int), ("jac_refresh_steps", c_int), ("trace_coupling", c_int)]
+                ("max_order", c_int), ("jac_refresh_steps", c_int), ("trace_coupling", c_int),
+                ("jac_async_steps", c_int)]
 
 
 class SimStats(Structure):
     _fields_ = [("steps", c_long), ("rhs_evals", c_long), ("jac_evals", c_long),
                 ("lin_setups", c_long), ("klu_factorizations", c_long), ("err_test_fails", c_long),
                 ("nonlin_conv_fails", c_long), ("discards", c_long),
-                ("wall_time_s", c_double), ("sim_time_s", c_double), ("fixed_retries", c_long)]
+                ("wall_time_s", c_double), ("sim_time_s", c_double), ("fixed_retries", c_long),
+                ("async_waits", c_long)]
 
 
 ROW_FN = CFUNCTYPE(c_int, c_void_p, c_double, POINTER(c_double), c_int)

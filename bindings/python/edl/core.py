@@ -246,7 +246,7 @@ class Model:
     # simulation
     def simulate(self, **options):
         """A new Simulation of this model (options: rtol, atol, fixed_step, max_step, init, error_norm,
-        max_order, jac_refresh_steps, trace_coupling)."""
+        max_order, jac_refresh_steps, jac_async_steps, trace_coupling)."""
         return Simulation(self, **options)
 
     def run(self, cycle, dt_out=0.1, t_end=None, timeout=None, **options):
@@ -305,7 +305,8 @@ class Simulation:
     """
 
     def __init__(self, model, *, rtol=None, atol=None, fixed_step=None, max_step=None, init="steady",
-                 error_norm="rms", max_order=None, jac_refresh_steps=None, trace_coupling="auto"):
+                 error_norm="rms", max_order=None, jac_refresh_steps=None, jac_async_steps=None,
+                 trace_coupling="auto"):
         if isinstance(model, (str, os.PathLike)):
             model = Model(model)
         self.model = model
@@ -336,10 +337,14 @@ class Simulation:
             if int(jac_refresh_steps) != jac_refresh_steps or jac_refresh_steps < 1:
                 raise ValueError(f"jac_refresh_steps must be an integer >= 1, not {jac_refresh_steps!r}")
             o.jac_refresh_steps = int(jac_refresh_steps)
+        if jac_async_steps is not None:
+            if int(jac_async_steps) != jac_async_steps or jac_async_steps < 0:
+                raise ValueError(f"jac_async_steps must be an integer >= 0, not {jac_async_steps!r}")
+            o.jac_async_steps = int(jac_async_steps)
         self.options = {"rtol": o.rtol, "atol": o.atol, "fixed_step": o.fixed_step,
                         "max_step": o.max_step, "init": init, "error_norm": error_norm,
                         "max_order": o.max_order or 5, "jac_refresh_steps": o.jac_refresh_steps,
-                        "trace_coupling": trace_coupling}
+                        "jac_async_steps": o.jac_async_steps, "trace_coupling": trace_coupling}
         self._opts = o
         with capture_errors() as errs:
             self._h = lib.edl_sim_create(model._h, byref(o), _lib.LOGP)
