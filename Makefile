@@ -8,13 +8,13 @@ CFLAGS  ?= -O2 -g
 CFLAGS  += -std=c99 -D_POSIX_C_SOURCE=200809L -Wall -Wextra -Wno-unused-parameter -fPIC \
            -Ilibedl/include -I/usr/include/suitesparse
 LDLIBS_CORE := -lsundials_cvode -lsundials_kinsol -lsundials_sunlinsolklu \
-               -lsundials_sunmatrixsparse -lsundials_nvecserial -lklu -llapack -lyaml -ldl -lm -pthread
+               -lsundials_sunmatrixsparse -lsundials_nvecserial -lklu -lyaml -ldl -lm -pthread
 BUILD   ?= build
 VENV    := .venv
 PY      := $(VENV)/bin/python
 
 # Debian packages the project needs (checked by make deps).
-APT_PKGS := build-essential pkg-config libsundials-dev libsuitesparse-dev liblapack-dev libopenblas-dev libnlopt-dev \
+APT_PKGS := build-essential pkg-config libsundials-dev libsuitesparse-dev libopenblas-dev libnlopt-dev \
             libyaml-dev libjansson-dev python3-venv python3-dev valgrind clang iproute2
 PY_REQS  := bindings/python/requirements.txt
 

@@ -320,9 +320,9 @@ int main(int argc, char **argv) {
     fprintf(j, " \"wall_time_s\": %.9g, \"cpu_time_s\": %.9g, \"real_time_factor\": %.9g,\n", w_run, c_run,
             w_run > 0 ? (t1 - t0) / w_run : 0.0);
     fprintf(j, " \"steps\": %ld, \"rhs_evals\": %ld, \"jac_evals\": %ld, \"lin_setups\": %ld, "
-               "\"klu_factorizations\": %ld, \"err_test_fails\": %ld, \"nonlin_conv_fails\": %ld, \"discards\": %ld, \"fixed_retries\": %ld, \"async_waits\": %ld,\n",
+               "\"klu_factorizations\": %ld, \"err_test_fails\": %ld, \"nonlin_conv_fails\": %ld, \"discards\": %ld, \"fixed_retries\": %ld, \"async_waits\": %ld, \"dense_inversions\": %ld,\n",
             st.steps, st.rhs_evals, st.jac_evals, st.lin_setups, st.klu_factorizations, st.err_test_fails,
-            st.nonlin_conv_fails, st.discards, st.fixed_retries, st.async_waits);
+            st.nonlin_conv_fails, st.discards, st.fixed_retries, st.async_waits, st.dense_inversions);
     fprintf(j, " \"allocs_run\": %ld, \"allocs_in_steps\": %ld, \"reps_in_process\": %d, "
                "\"identical_in_process\": %d, \"warm_start\": %g, \"paced\": %d, \"overruns\": %ld,\n",
             allocs_run, allocs_in_steps, reps, identical_in_process, warm, pace, overruns);

@@ -11,21 +11,47 @@
  * thread: 53 + 125 us at n = 101; KLU solves with the identity took 450 us).
  * The product is not BLAS dgemv: OpenBLAS splits one of this size over its
  * threads, which would compete with the worker for the second core of a
- * real-time set-up; the worker sets OpenBLAS to one thread for the same
- * reason (edl__dense_single_thread).  The columns are padded to a multiple
- * of DENSE_BLOCK rows so that the inner loop has a fixed trip count every
+ * real-time set-up; OpenBLAS is set to one thread for the same reason.
+ * LAPACK is loaded (dlopen) when a dense mode first starts, not linked: a
+ * linked OpenBLAS starts its threads in every process of the library (and
+ * made glibc's printf of edl-run's CSV 1.3 % slower).  Without LAPACK the
+ * async step solves with KLU.  The columns are padded to a multiple of
+ * DENSE_BLOCK rows so that the inner loop has a fixed trip count every
  * compiler vectorises at -O2; target_clones picks AVX-512 / AVX2 at load
  * time where GCC offers it. */
 #define _GNU_SOURCE
 #include <dlfcn.h>
+#include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
 #include "sim_impl.h"
 
 /* LAPACK's Fortran interface (Debian's liblapack3 and OpenBLAS: 32-bit
- * integers) */
-void dgetrf_(const int *m, const int *n, double *a, const int *lda, int *ipiv, int *info);
-void dgetri_(const int *n, double *a, const int *lda, const int *ipiv, double *work, const int *lwork, int *info);
+ * integers), looked up once per process */
+typedef void (*getrf_fn)(const int *m, const int *n, double *a, const int *lda, int *ipiv, int *info);
+typedef void (*getri_fn)(const int *n, double *a, const int *lda, const int *ipiv, double *work, const int *lwork,
+                         int *info);
+static pthread_once_t lapack_once = PTHREAD_ONCE_INIT;
+static getrf_fn dgetrf_p;
+static getri_fn dgetri_p;
+
+static void lapack_load(void) {
+    void *h = dlopen("liblapack.so.3", RTLD_NOW | RTLD_LOCAL);
+    if (!h) return;
+    getrf_fn f = (getrf_fn)dlsym(h, "dgetrf_");
+    getri_fn g = (getri_fn)dlsym(h, "dgetri_");
+    void (*threads)(int) = (void (*)(int))dlsym(h, "openblas_set_num_threads");
+    if (threads) threads(1);
+    if (f && g) {
+        dgetrf_p = f;
+        dgetri_p = g;
+    }
+}
+
+int edl__dense_available(void) {
+    pthread_once(&lapack_once, lapack_load);
+    return dgetrf_p != NULL;
+}
 
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
 #define DENSE_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
@@ -35,18 +61,13 @@ void dgetri_(const int *n, double *a, const int *lda, const int *ipiv, double *w
 
 int edl__dense_ld(int n) { return (n + DENSE_BLOCK - 1) / DENSE_BLOCK * DENSE_BLOCK; }
 
-void edl__dense_single_thread(void) {
-    void (*set)(int) = (void (*)(int))dlsym(RTLD_DEFAULT, "openblas_set_num_threads");
-    if (set) set(1);
-}
-
 int edl__dense_ws_init(edl__dense_ws *w, int n) {
     memset(w, 0, sizeof *w);
     w->n = n;
     w->ld = edl__dense_ld(n);
     int query = -1, info = 0, ipiv0 = 0;
     double a0 = 0, opt = 0;
-    dgetri_(&w->n, &a0, &w->ld, &ipiv0, &opt, &query, &info); /* workspace query */
+    dgetri_p(&w->n, &a0, &w->ld, &ipiv0, &opt, &query, &info); /* workspace query */
     w->nwork = opt > n ? (int)opt : n;
     w->ipiv = malloc(((size_t)n + 1) * sizeof(int));
     w->work = malloc(((size_t)w->nwork + 1) * sizeof(double));
@@ -68,9 +89,9 @@ int edl__dense_invert(edl__dense_ws *w, SUNMatrix M, const double *nominal, doub
     memset(minv, 0, (size_t)ld * n * sizeof(double));
     for (int j = 0; j < n; j++) /* D^-1 M D, as KLU is handed it (scaled_klu) */
         for (sunindextype k = cp[j]; k < cp[j + 1]; k++) minv[(size_t)j * ld + ri[k]] = v[k] * nominal[j] / nominal[ri[k]];
-    dgetrf_(&n, &n, minv, &ld, w->ipiv, &info);
+    dgetrf_p(&n, &n, minv, &ld, w->ipiv, &info);
     if (info) return -1;
-    dgetri_(&n, minv, &ld, w->ipiv, w->work, &w->nwork, &info);
+    dgetri_p(&n, minv, &ld, w->ipiv, w->work, &w->nwork, &info);
     return info ? -1 : 0;
 }
 

@@ -159,8 +159,10 @@ int edl__dense_ld(int n);
 /* LAPACK's workspace for n states and the solve's vector (edl_sim.dense). */
 int edl__dense_ws_init(edl__dense_ws *w, int n); /* 0 ok; free with edl__dense_ws_free either way */
 void edl__dense_ws_free(edl__dense_ws *w);
-/* OpenBLAS (if it is the BLAS) to one thread: process-wide. */
-void edl__dense_single_thread(void);
+/* LAPACK loaded (first call: dlopen of liblapack.so.3, and OpenBLAS, if
+ * that is the LAPACK, set to one thread process-wide); 1 if available.
+ * Thread-safe.  The other functions need it. */
+int edl__dense_available(void);
 /* minv = (D^-1 M D)^-1, D = diag(nominal), M sparse (the system's
  * pattern); column-major with leading dimension edl__dense_ld(n), the
  * padding rows zero.  0 ok, -1 M singular. */

@@ -695,7 +695,8 @@ static int fixed_attempt(edl_sim *s, double h, int how) {
         }
         if (st) return -1;
         s->st.lin_setups++;
-        s->st.klu_factorizations++;
+        if (s->minv) s->st.dense_inversions++;
+        else s->st.klu_factorizations++;
     }
     double *b = N_VGetArrayPointer(s->bv), *k1 = s->k1, *k2 = s->k2;
     if (fixed_solve(s, A, LS, f0, k1)) return -1;
@@ -754,7 +755,8 @@ static void async_handover(edl_sim *s) {
         s->st.rhs_evals += rhs;
         s->st.jac_evals++;
         s->st.lin_setups++;
-        s->st.klu_factorizations++;
+        if (s->minv) s->st.dense_inversions++;
+        else s->st.klu_factorizations++;
     } else if (rc < 0) {
         edl_logf(s->log, EDL_LOG_DEBUG, "t = %g s: the worker's matrix failed; the one in use is kept", s->t);
     }
@@ -820,7 +822,7 @@ static int start_async(edl_sim *s) {
         }
         /* dense mode where the product with the inverse (n^2 entries, eight
          * at a time) beats KLU's solve (its entries one at a time) */
-        if ((double)s->n * s->n <= DENSE_PER_KLU_ENTRY * klu_solve_entries(w->LS)) {
+        if ((double)s->n * s->n <= DENSE_PER_KLU_ENTRY * klu_solve_entries(w->LS) && edl__dense_available()) {
             size_t nd = (size_t)edl__dense_ld(s->n) * s->n + 1;
             s->minv = calloc(nd, sizeof(double));
             s->minv_back = calloc(nd, sizeof(double));
@@ -829,7 +831,6 @@ static int start_async(edl_sim *s) {
             if (!s->minv || !s->minv_back || !s->dense || !w->dense || edl__dense_ws_init(s->dense, s->n) ||
                 edl__dense_ws_init(w->dense, s->n))
                 return -1;
-            edl__dense_single_thread(); /* its threads would take the cores the step and the worker run on */
         }
     } else {
         int late;

@@ -4,9 +4,9 @@
  *    with L = 1, 4, 16 stays within 2e-3 of p_a0 of a CVODE run at
  *    rtol 1e-10, L = 4 within 1.5 times the error of the matrix made every
  *    step plus 1e-4;
- *  - one job every L steps (klu_factorizations: the first step's, the
- *    worker's first and one a job, between
- *    steps / L - 2 and steps / L + 2), and no step retaken but at the
+ *  - one job every L steps (lin_setups: the first step's and one a job,
+ *    between steps / L - 2 and steps / L + 2), dense mode (LAPACK's
+ *    inverse) for this small system, and no step retaken but at the
  *    start's transient;
  *  - results identical bit for bit whether the worker is always late (no
  *    pause between steps: the stepping thread waits at every hand-over) or
@@ -163,20 +163,23 @@ int main(void) {
     r16 = run_fixed(m, &log, 16, 0, &st16, &al16);
     r4p = run_fixed(m, &log, 4, 1, &st4p, &al4p);
     double e0 = err(&r0, &ref), e1 = err(&r1, &ref), e4 = err(&r4, &ref), e16 = err(&r16, &ref);
-    printf("max |p - p_ref| / p_a0: every step %.3g, L=1 %.3g, L=4 %.3g, L=16 %.3g; factorisations %ld %ld %ld %ld; "
+    printf("max |p - p_ref| / p_a0: every step %.3g, L=1 %.3g, L=4 %.3g, L=16 %.3g; setups %ld %ld %ld %ld; "
            "retaken %ld %ld %ld; waited for %ld %ld (unpaced L=1, 4), %ld (paced L=4); allocations in steps %ld %ld %ld "
            "%ld\n",
-           e0, e1, e4, e16, st0.klu_factorizations, st1.klu_factorizations, st4.klu_factorizations,
-           st16.klu_factorizations, st1.fixed_retries, st4.fixed_retries, st16.fixed_retries, st1.async_waits,
+           e0, e1, e4, e16, st0.lin_setups, st1.lin_setups, st4.lin_setups, st16.lin_setups, st1.fixed_retries, st4.fixed_retries, st16.fixed_retries, st1.async_waits,
            st4.async_waits, st4p.async_waits, al1, al4, al16, al4p);
     CHECK(e1 < 2e-3 && e4 < 2e-3 && e16 < 2e-3, "within 2e-3 of the reference (%.3g %.3g %.3g)", e1, e4, e16);
     CHECK(e4 <= 1.5 * e0 + 1e-4, "L = 4 about as accurate as the matrix made every step (%.3g vs %.3g)", e4, e0);
     long steps = st4.steps;
-    CHECK(steps == 1000 && st0.klu_factorizations == 1000, "1000 steps, a factorisation each without the worker");
+    CHECK(steps == 1000 && st0.lin_setups == 1000 && st0.klu_factorizations == 1000,
+          "1000 steps, a factorisation each without the worker");
     /* the first step's matrix and the worker's first, then one a job */
-    CHECK(labs(st4.klu_factorizations - steps / 4) <= 2 && labs(st16.klu_factorizations - steps / 16) <= 2,
-          "one factorisation every L steps (%ld for L = 4, %ld for L = 16)", st4.klu_factorizations,
-          st16.klu_factorizations);
+    CHECK(labs(st4.lin_setups - steps / 4) <= 2 && labs(st16.lin_setups - steps / 16) <= 2,
+          "one matrix every L steps (%ld for L = 4, %ld for L = 16)", st4.lin_setups, st16.lin_setups);
+    /* 10 states, a dense matrix: inverted by LAPACK (installed by make deps) */
+    CHECK(st4.dense_inversions == st4.lin_setups && st4.klu_factorizations == 0,
+          "the small system in dense mode (%ld inversions, %ld KLU factorisations)", st4.dense_inversions,
+          st4.klu_factorizations);
     /* b's pressure settles within 3 ms of the start: a matrix one step old
      * there exceeds the stage-difference bound (steps 2 and 3) */
     CHECK(st1.fixed_retries <= 3 && st4.fixed_retries <= 3 && st16.fixed_retries <= 3,

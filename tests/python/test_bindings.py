@@ -200,7 +200,7 @@ def test_trace_coupling_option(blowdown):
 
 def test_jac_async_steps_option(blowdown):
     """jac_async_steps reaches the library (the ctypes structs match sim.h): the fixed step with
-    its matrix made every 4 steps on the worker factorises a quarter as often, gives the run of
+    its matrix made every 4 steps on the worker sets it up a quarter as often, gives the run of
     the matrix made every step to the W-method's accuracy, and is refused below 0."""
     m = edl.Model(blowdown)
     cyc = pd.DataFrame({"time": [0.0, 1.0, 3.0], "u_area": [0.2, 1.0, 1.0]})
@@ -210,8 +210,9 @@ def test_jac_async_steps_option(blowdown):
     b = s.run(cyc, dt_out=0.5)
     assert s.options["jac_async_steps"] == 4 and every.options["jac_async_steps"] == 0
     st, st0 = s.stats, every.stats
-    assert st["steps"] == st0["steps"] == 3000 and st0["klu_factorizations"] == 3000
-    assert abs(st["klu_factorizations"] - 3000 / 4) <= 3, st
+    assert st["steps"] == st0["steps"] == 3000 and st0["lin_setups"] == st0["klu_factorizations"] == 3000
+    assert abs(st["lin_setups"] - 3000 / 4) <= 3, st
+    assert st["dense_inversions"] + st["klu_factorizations"] == st["lin_setups"]
     assert "async_waits" in st
     assert np.allclose(a.to_numpy(), b.to_numpy(), rtol=1e-3)
     with pytest.raises(ValueError, match="jac_async_steps"):

@@ -142,7 +142,7 @@ class SimStats(Structure):
                 ("lin_setups", c_long), ("klu_factorizations", c_long), ("err_test_fails", c_long),
                 ("nonlin_conv_fails", c_long), ("discards", c_long),
                 ("wall_time_s", c_double), ("sim_time_s", c_double), ("fixed_retries", c_long),
-                ("async_waits", c_long)]
+                ("async_waits", c_long), ("dense_inversions", c_long)]
 
 
 ROW_FN = CFUNCTYPE(c_int, c_void_p, c_double, POINTER(c_double), c_int)

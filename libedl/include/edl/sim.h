@@ -13,7 +13,8 @@
  *   (jac_refresh_steps), KLU numeric refactor only; bounded cost, no
  *   allocation within a step, repeatable bit for bit.  With
  *   jac_async_steps the matrix is made on a worker thread and a step is two
- *   RHS evaluations and two triangular solves (hard real time on two cores).
+ *   RHS evaluations and two solves, products with a dense inverse (LAPACK)
+ *   where that is cheaper than KLU's (hard real time on two cores).
  * Not thread-safe: one simulation per thread; several simulations of the
  * same model may run in parallel.  With jac_async_steps > 0 a simulation
  * runs one worker thread of its own (started at the first fixed step, ended
@@ -84,8 +85,12 @@ typedef struct {
                             threads' timing (bit for bit); the worker needs about ncolors + 2
                             RHS evaluations and a refactorisation per L steps.  A step that
                             looks unstable, or one shorter than H, is taken with a fresh
-                            matrix on the caller's thread (fixed_retries).  0 (default):
-                            off; not with jac_refresh_steps > 1 */
+                            matrix on the caller's thread (fixed_retries).  Where n^2 is
+                            below 8 times the entries of KLU's solve and liblapack.so.3 can
+                            be loaded, the worker inverts the matrix (LAPACK) and the step
+                            multiplies; OpenBLAS, if that is the LAPACK, is then set to one
+                            thread for the whole process.  0 (default): off; not with
+                            jac_refresh_steps > 1 */
 } edl_sim_options;
 
 void edl_sim_options_default(edl_sim_options *o);
@@ -97,6 +102,8 @@ typedef struct {
     long fixed_retries; /* fixed step, jac_refresh_steps > 1 or jac_async_steps > 0: steps taken
                            (again) with a fresh whole Jacobian */
     long async_waits;   /* jac_async_steps > 0: hand-overs at which the worker was not done yet */
+    long dense_inversions; /* jac_async_steps > 0, dense mode: matrices inverted by LAPACK (the
+                              steps' setups; in KLU mode klu_factorizations counts them) */
 } edl_sim_stats;
 
 /* Instantiate every component (setup + initial states).  NULL on error
