@@ -141,6 +141,25 @@ int edl__cycle_row(const edl_sim *s, double t);
 void edl__inputs_at(edl_sim *s, double t);
 void edl__fail_message(edl_sim *s, const char *what);
 
+/* ---- sim_solve.c, for the fixed step (sim_fixed.c) ------------------------ */
+/* The solver set up at the first integration (CVODE or the fixed step). */
+int edl__start(edl_sim *s);
+/* The time integrators' matrix s->A (their Newton pattern) and its KLU. */
+int edl__ensure_linear(edl_sim *s);
+/* KLU on the nominal-scaled matrix (sim_solve.c): strict = 1, the next
+ * setups refuse a near-singular matrix instead of factorising it anew. */
+void edl__sls_set_strict(SUNLinearSolver LS, int strict);
+/* Entries KLU's solve runs through (L, U, off-diagonal blocks); 0 before
+ * the first factorisation. */
+double edl__klu_solve_entries(SUNLinearSolver LS);
+/* State i has EDL_STATE_POSITIVE; *comp its component. */
+int edl__is_positive(const edl_sim *s, int i, int *comp);
+
+/* ---- sim_fixed.c: the fixed-step integrator -------------------------------- */
+/* Buffers and matrices at a (re)start; the worker with jac_async_steps. */
+int edl__start_fixed(edl_sim *s);
+/* One step of h from (s->t, s->x): 0, or -1 with the failure recorded. */
+int edl__fixed_step(edl_sim *s, double h);
 /* The fixed step's matrix M = I - g h J(t, x) (ROS2's g, J by coloured FD at
  * the current inputs) into A (the system's pattern), then its inverse into
  * minv if not NULL (dense mode, s->dense), else its factorisation on LS;
