@@ -46,7 +46,7 @@ static int write_stats(const char *path, const edl_sim *s, const char *model, co
                        int status) {
     edl_sim_stats st;
     edl_sim_get_stats(s, &st);
-    json_t *o = json_pack("{s:s, s:s, s:f, s:f, s:f, s:I, s:I, s:I, s:I, s:I, s:I, s:I, s:I, s:I, s:i}",
+    json_t *o = json_pack("{s:s, s:s, s:f, s:f, s:f, s:I, s:I, s:I, s:I, s:I, s:I, s:I, s:I, s:I, s:I, s:I, s:i}",
                           "model", model, "cycle", cycle ? cycle : "", "wall_time_s", st.wall_time_s,
                           "sim_time_s", st.sim_time_s,
                           "real_time_factor", st.wall_time_s > 0 ? st.sim_time_s / st.wall_time_s : 0.0,
@@ -56,6 +56,7 @@ static int write_stats(const char *path, const edl_sim *s, const char *model, co
                           "err_test_fails", (json_int_t)st.err_test_fails,
                           "nonlin_conv_fails", (json_int_t)st.nonlin_conv_fails,
                           "discards", (json_int_t)st.discards, "fixed_retries", (json_int_t)st.fixed_retries,
+                          "async_waits", (json_int_t)st.async_waits, "dense_inversions", (json_int_t)st.dense_inversions,
                           "status", status);
     json_object_set_new(o, "nstates", json_integer(edl_sim_nstates(s)));
     json_object_set_new(o, "jacobian_colors", json_integer(edl_sim_ncolors(s)));
@@ -94,23 +95,15 @@ int main(int argc, char **argv) {
         else if (!strcmp(a, "--fixed-step")) NEXT_D(o.fixed_step);
         else if (!strcmp(a, "--max-step")) NEXT_D(o.max_step);
         else if (!strcmp(a, "--t-end")) NEXT_D(t_end);
-        else if (!strcmp(a, "--jac-refresh-steps")) {
+        else if (!strcmp(a, "--jac-refresh-steps") || !strcmp(a, "--jac-async-steps")) {
             double r = 0;
             NEXT_D(r);
             if (!(r >= 1 && r <= 1e6) || r != (int)r) {
-                tool_fail("edl-run", "--jac-refresh-steps: expected an integer >= 1, got '%s'", argv[i]);
+                tool_fail("edl-run", "%s: expected an integer >= 1, got '%s'", a, argv[i]);
                 return 2;
             }
-            o.jac_refresh_steps = (int)r;
-        }
-        else if (!strcmp(a, "--jac-async-steps")) {
-            double r = 0;
-            NEXT_D(r);
-            if (!(r >= 1 && r <= 1e6) || r != (int)r) {
-                tool_fail("edl-run", "--jac-async-steps: expected an integer >= 1, got '%s'", argv[i]);
-                return 2;
-            }
-            o.jac_async_steps = (int)r;
+            if (!strcmp(a, "--jac-refresh-steps")) o.jac_refresh_steps = (int)r;
+            else o.jac_async_steps = (int)r;
         }
         else if (!strcmp(a, "--error-norm") && has) {
             const char *v = argv[++i];

@@ -1,7 +1,7 @@
 /* test_sim_fixed_async — the fixed step with its matrix made on a worker
  * thread (edl_sim_options.jac_async_steps).  Checks:
- *  - the stiff chain of test_sim_fixed_refresh (h lambda ~ -30 at 1 ms)
- *    with L = 1, 4, 16 stays within 2e-3 of p_a0 of a CVODE run at
+ *  - the stiff chain of fixed_chain.h (h lambda ~ -30 at 1 ms) with
+ *    L = 1, 4, 16 stays within 2e-3 of p_a0 of a CVODE run at
  *    rtol 1e-10, L = 4 within 1.5 times the error of the matrix made every
  *    step plus 1e-4;
  *  - one job every L steps (lin_setups: the first step's and one a job,
@@ -21,85 +21,13 @@
  *    within 1e-6 of x_inf; a worker that did not replay would hand over the
  *    old mode's matrix at every job;
  *  - the options: L < 0 and L with jac_refresh_steps > 1 are refused. */
-#include <time.h>
 #include "check.h"
-#include "edl/sim.h"
-
-#include "alloc_count.h"
-
-static const char *chain =
-    "components:\n"
-    "  a: {plugin: edl.volume, V: 0.01, p_init: 5.0e5, T_init: 400}\n"
-    "  b: {plugin: edl.volume, V: 2.0e-5, p_init: 2.0e5, T_init: 300}\n"
-    "  c: {plugin: edl.volume, V: 0.005, p_init: 1.5e5, T_init: 300}\n"
-    "  o1: {plugin: edl.orifice, A: 2.0e-5, Cd: 0.8}\n"
-    "  o2: {plugin: edl.orifice, A: 3.0e-5, Cd: 0.8}\n"
-    "  o3: {plugin: edl.orifice, A: 1.5e-5, Cd: 0.8}\n"
-    "  amb: {plugin: edl.ambient, p: 1.0e5, T: 300}\n"
-    "connections:\n  - [a.port, o1.a]\n  - [o1.b, b.port, o2.a]\n  - [o2.b, c.port, o3.a]\n  - [o3.b, amb.port]\n"
-    "outputs: {p_a: a.p, p_b: b.p, p_c: c.p, T_b: b.T}\n";
+#include "fixed_chain.h"
 
 static const char *decay =
     "components:\n"
     "  d: {plugin: test.switch_decay, k1: 1.0, k2: 2.0e4, t_sw: 0.5, x_inf: 0.25}\n"
     "outputs: {y: d.y}\n";
-
-#define NROW 101 /* every 10 ms over 1 s */
-#define NY 4
-typedef struct { double y[NROW][NY]; int n; } rows;
-
-static int keep(void *u, double t, const double *y, int ny) {
-    rows *r = u;
-    (void)t;
-    if (r->n < NROW && ny == NY) memcpy(r->y[r->n++], y, sizeof r->y[0]);
-    return 0;
-}
-
-static void pause_1ms(void) {
-    struct timespec ts = {0, 1000000};
-    nanosleep(&ts, NULL);
-}
-
-/* fixed step 1 ms over 1 s with L (0: the matrix every step), step by step,
- * pausing 1 ms between steps if paced; rows every 10 ms */
-static rows run_fixed(const edl_model *m, edl_log *log, int L, int paced, edl_sim_stats *st, long *allocs) {
-    rows r = {{{0}}, 0};
-    edl_sim_options o;
-    edl_sim_options_default(&o);
-    o.init = EDL_INIT_GIVEN;
-    o.fixed_step = 1e-3;
-    o.jac_async_steps = L;
-    edl_sim *s = edl_sim_create(m, &o, log);
-    int ok = s && edl_sim_initialize(s, 0.0) == 0;
-    if (ok) keep(&r, 0.0, edl_sim_outputs(s), NY);
-    *allocs = 0;
-    for (int k = 1; ok && k <= 1000; k++) {
-#if ALLOC_COUNTING
-        alloc_armed = k > 1; /* the first step sets the solver and the worker up */
-#endif
-        ok = edl_sim_advance(s, k * 1e-3) == 0;
-#if ALLOC_COUNTING
-        alloc_armed = 0;
-#endif
-        if (ok && k % 10 == 0) keep(&r, k * 1e-3, edl_sim_outputs(s), NY);
-        if (paced) pause_1ms();
-    }
-#if ALLOC_COUNTING
-    *allocs = alloc_count;
-    alloc_count = 0;
-#endif
-    CHECK(ok && r.n == NROW, "fixed step with jac_async_steps %d runs (%d rows)", L, r.n);
-    if (s) edl_sim_get_stats(s, st);
-    edl_sim_free(s);
-    return r;
-}
-
-static double err(const rows *a, const rows *ref) {
-    double e = 0;
-    for (int i = 0; i < ref->n && i < a->n; i++)
-        for (int j = 0; j < 3; j++) e = fmax(e, fabs(a->y[i][j] - ref->y[i][j]) / 5.0e5);
-    return e;
-}
 
 static void check_switch(edl_registry *reg, edl_log *log) {
     edl_model *m = edl_model_parse(decay, strlen(decay), "decay.yaml", ".", reg, log);
@@ -139,30 +67,33 @@ int main(void) {
     edl_registry *reg = edl_registry_create(&log);
     edl_registry_load_dir(reg, "build/plugins");
     edl_registry_load_dir(reg, "build/test-plugins");
-    edl_model *m = edl_model_parse(chain, strlen(chain), "chain.yaml", ".", reg, &log);
+    edl_model *m = edl_model_parse(chain_yaml, strlen(chain_yaml), "chain.yaml", ".", reg, &log);
     CHECK(m != NULL, "model parses");
     if (!m) return check_done();
 
-    static rows ref;
+    static chain_rows ref;
     edl_sim_options o;
     edl_sim_options_default(&o);
     CHECK(o.jac_async_steps == 0, "default: no worker (%d)", o.jac_async_steps);
-    o.init = EDL_INIT_GIVEN;
-    o.rtol = o.atol = 1e-10;
-    edl_sim *s = edl_sim_create(m, &o, &log);
-    CHECK(s && edl_sim_initialize(s, 0.0) == 0 && edl_sim_run(s, 0.01, 1.0, keep, &ref, NULL) == 0 && ref.n == NROW,
-          "reference runs (%d rows)", ref.n);
-    edl_sim_free(s);
+    CHECK(chain_reference(m, &log, &ref), "reference runs (%d rows)", ref.n);
 
     edl_sim_stats st0, st1, st4, st16, st4p;
     long al0, al1, al4, al16, al4p;
-    static rows r0, r1, r4, r16, r4p;
-    r0 = run_fixed(m, &log, 0, 0, &st0, &al0);
-    r1 = run_fixed(m, &log, 1, 0, &st1, &al1);
-    r4 = run_fixed(m, &log, 4, 0, &st4, &al4);
-    r16 = run_fixed(m, &log, 16, 0, &st16, &al16);
-    r4p = run_fixed(m, &log, 4, 1, &st4p, &al4p);
-    double e0 = err(&r0, &ref), e1 = err(&r1, &ref), e4 = err(&r4, &ref), e16 = err(&r16, &ref);
+    static chain_rows r0, r1, r4, r16, r4p;
+    edl_sim_options o1 = o, o4 = o, o16 = o;
+    o1.jac_async_steps = 1;
+    o4.jac_async_steps = 4;
+    o16.jac_async_steps = 16;
+    r0 = chain_run_fixed(m, &log, o, 0, &st0, &al0);
+    r1 = chain_run_fixed(m, &log, o1, 0, &st1, &al1);
+    r4 = chain_run_fixed(m, &log, o4, 0, &st4, &al4);
+    r16 = chain_run_fixed(m, &log, o16, 0, &st16, &al16);
+    r4p = chain_run_fixed(m, &log, o4, 1, &st4p, &al4p);
+    CHECK(r0.n == CHAIN_NROW && r1.n == CHAIN_NROW && r4.n == CHAIN_NROW && r16.n == CHAIN_NROW &&
+              r4p.n == CHAIN_NROW,
+          "every step, L = 1, 4, 16 and paced L = 4 run (%d %d %d %d %d rows)", r0.n, r1.n, r4.n, r16.n, r4p.n);
+    double e0 = chain_err(&r0, &ref), e1 = chain_err(&r1, &ref), e4 = chain_err(&r4, &ref),
+           e16 = chain_err(&r16, &ref);
     printf("max |p - p_ref| / p_a0: every step %.3g, L=1 %.3g, L=4 %.3g, L=16 %.3g; setups %ld %ld %ld %ld; "
            "retaken %ld %ld %ld; waited for %ld %ld (unpaced L=1, 4), %ld (paced L=4); allocations in steps %ld %ld %ld "
            "%ld\n",
