@@ -12,10 +12,10 @@
  * variable started 70 us after the signal, often 700 us (measured on this
  * project's 2-core KVM machines: an idle virtual CPU is descheduled), which
  * is more than the steps' whole budget.  The worker polls for the next job
- * for up to SPIN_STEPS steps of H (the time to it in real time), the
- * stepping thread for the job's end for up to SPIN_WAIT_S; then each sleeps
- * on its condition variable.  A hard real-time set-up gives the worker a
- * core of its own. */
+ * for up to SPIN_STEPS x L steps of H (twice the time to it in real time),
+ * the stepping thread for the job's end for up to SPIN_WAIT_S; then each
+ * sleeps on its condition variable.  A hard real-time set-up gives the
+ * worker a core of its own. */
 #define _GNU_SOURCE
 #include <pthread.h>
 #include <stdlib.h>

@@ -83,7 +83,8 @@ typedef struct {
                             is of order 2 with any matrix).  The step that hands over waits
                             for the worker if it is late, so results do not depend on the
                             threads' timing (bit for bit); the worker needs about ncolors + 2
-                            RHS evaluations and a refactorisation per L steps.  A step that
+                            RHS evaluations and a refactorisation per L steps, and polls for
+                            the next job for 2 L H after each (a core of its own).  A step that
                             looks unstable, or one shorter than H, is taken with a fresh
                             matrix on the caller's thread (fixed_retries).  Where n^2 is
                             below 8 times the entries of KLU's solve and liblapack.so.3 can
