@@ -92,7 +92,8 @@ def assert_partial(out, t_fail):
     ("fault_nan", {}),
     ("fault_inf", {"mode": 0}),
 ], ids=["nan", "inf"])
-@pytest.mark.parametrize("solver", [(), ("--fixed-step", "0.01")], ids=["cvode", "fixed"])
+@pytest.mark.parametrize("solver", [(), ("--fixed-step", "0.01"), ("--fixed-step", "0.01", "--jac-async-steps", "4")],
+                         ids=["cvode", "fixed", "fixed_async"])
 def test_non_finite_derivative_is_named(tmp_path, plugin, params, solver):
     p, out = run_fault(tmp_path, fault_model(tmp_path, plugin, **params), *solver)
     assert p.returncode == 4, p.stderr
@@ -124,8 +125,11 @@ def test_negative_state_is_named_cvode(tmp_path):
     assert_partial(out, t)
 
 
-def test_negative_state_is_named_fixed_step(tmp_path):
-    p, out = run_fault(tmp_path, fault_model(tmp_path, "fault_negative", rate=2.0), "--fixed-step", "0.01")
+@pytest.mark.parametrize("solver", [(), ("--jac-async-steps", "4")], ids=["fixed", "fixed_async"])
+def test_negative_state_is_named_fixed_step(tmp_path, solver):
+    """Also with the matrix made on the worker: the step that fails is retaken with a fresh
+    matrix on the stepping thread, then named; the worker ends with the simulation."""
+    p, out = run_fault(tmp_path, fault_model(tmp_path, "fault_negative", rate=2.0), "--fixed-step", "0.01", *solver)
     assert p.returncode == 4, p.stderr
     t = assert_named(p.stderr, "m")
     rows = assert_partial(out, t)
