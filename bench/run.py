@@ -500,12 +500,17 @@ def main():
             cases.append((e["name"] + "_fixed_1ms", opts, 2))
             cases.append((e["name"] + "_fixed_1ms_refresh8", opts + ["--jac-refresh-steps", "8"], 2))
             cases.append((e["name"] + "_fixed_1ms_async32", opts + ["--jac-async-steps", "32"], 2))
-            popts = [o for o in opts]
-            paced_end = t0 + (e["fixed_warm"] or 0.0) + PACED_WINDOW
-            if "--t-end" in popts:
-                popts[popts.index("--t-end") + 1] = "%g" % paced_end
-            else:
-                popts += ["--t-end", "%g" % paced_end]
+            # paced: PACED_WINDOW s from the fixed-step cases' warm start, or from 10 s into
+            # a cycle they run whole (we2011_steps holds its first 10 s)
+            warm = e["fixed_warm"] if e["fixed_warm"] else 10.0
+            popts, k = [], 0
+            while k < len(opts):  # the window's own start and end in place of the others'
+                if opts[k] in ("--warm-start", "--t-end"):
+                    k += 2
+                    continue
+                popts.append(opts[k])
+                k += 1
+            popts += ["--warm-start", "%g" % (t0 + warm), "--t-end", "%g" % (t0 + warm + PACED_WINDOW)]
             cases.append((e["name"] + "_fixed_1ms_async4_paced", popts + ["--jac-async-steps", "4", "--pace"], 2))
         if "engines" in only and e.get("only") != "fixed":
             lcp = linear_cp_variant(e["model"], work)
