@@ -97,7 +97,7 @@ struct edl_sim {
     long fjac_stamp;          /* refresh steps so far */
     int fjac_valid;           /* fjac complete (every colour filled) */
     int fjac_next;            /* the next colour of the round */
-    /* jac_async_steps > 0 (sim_solve.c async_step, sim_worker.c) */
+    /* jac_async_steps > 0 (sim_fixed.c async_handover, sim_worker.c) */
     struct edl__worker *worker;
     int front_worker;         /* the steps solve with the worker sim's (A, LS), else with s's own */
     long fk;                  /* fixed steps since the matrix was last made on this thread */
