@@ -36,6 +36,5 @@ static edl_status der(void *self, const edl_eval *ev) {
 static const edl_component_desc desc = {
     sizeof(edl_component_desc), "test.rotor", "1.0", "a phase that never stops turning (no steady state)", 0,
     sizeof(rotor_self), 0, NULL, 3, params, 2, states, 0, NULL, 1, outputs, setup, init, out, der, NULL, NULL, NULL};
-static uint32_t count(void) { return 1; }
-static const edl_component_desc *get(uint32_t i) { return i == 0 ? &desc : NULL; }
-EDL_EXPORT const edl_plugin_entry_t edl_plugin_entry = {EDL_ABI_MAJOR, EDL_ABI_MINOR, sizeof(edl_plugin_entry_t), "rotor", count, get};
+static const edl_component_desc *all[] = {&desc};
+EDL_DECLARE_PLUGIN("rotor", all);

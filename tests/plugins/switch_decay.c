@@ -38,6 +38,5 @@ static edl_status step(void *self, double t, const double *x, const double *u) {
 static const edl_component_desc desc = {
     sizeof(edl_component_desc), "test.switch_decay", "1.0", "a decay whose rate switches in step_completed", 0,
     sizeof(switch_self), 0, NULL, 4, params, 1, states, 0, NULL, 1, outputs, setup, init, out, der, step, NULL, NULL};
-static uint32_t count(void) { return 1; }
-static const edl_component_desc *get(uint32_t i) { return i == 0 ? &desc : NULL; }
-EDL_EXPORT const edl_plugin_entry_t edl_plugin_entry = {EDL_ABI_MAJOR, EDL_ABI_MINOR, sizeof(edl_plugin_entry_t), "switch_decay", count, get};
+static const edl_component_desc *all[] = {&desc};
+EDL_DECLARE_PLUGIN("switch_decay", all);
