@@ -82,13 +82,13 @@ void edl__dense_ws_free(edl__dense_ws *w) {
     free(w->y);
 }
 
-int edl__dense_invert(edl__dense_ws *w, SUNMatrix M, const double *nominal, double *minv) {
+int edl__dense_invert(edl__dense_ws *w, SUNMatrix M, const double *scale, double *minv) {
     const sunindextype *cp = SUNSparseMatrix_IndexPointers(M), *ri = SUNSparseMatrix_IndexValues(M);
     const double *v = SUNSparseMatrix_Data(M);
     int n = w->n, ld = w->ld, info = 0;
     memset(minv, 0, (size_t)ld * n * sizeof(double));
-    for (int j = 0; j < n; j++) /* D^-1 M D, as KLU is handed it (scaled_klu) */
-        for (sunindextype k = cp[j]; k < cp[j + 1]; k++) minv[(size_t)j * ld + ri[k]] = v[k] * nominal[j] / nominal[ri[k]];
+    for (int j = 0; j < n; j++) /* D^-1 M D, as KLU is handed it */
+        for (sunindextype k = cp[j]; k < cp[j + 1]; k++) minv[(size_t)j * ld + ri[k]] = v[k] * scale[k];
     dgetrf_p(&n, &n, minv, &ld, w->ipiv, &info);
     if (info) return -1;
     dgetri_p(&n, minv, &ld, w->ipiv, w->work, &w->nwork, &info);

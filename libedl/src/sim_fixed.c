@@ -122,7 +122,7 @@ int edl__fixed_matrix(edl_sim *s, double t, const double *x, double h, SUNMatrix
                       int strict, double *minv) {
     if (edl__rhs(s, t, x, s->xdot) || edl__jac_fd(s, t, x, s->xdot, SUNSparseMatrix_Data(A))) return -1;
     SUNMatScaleAddI(-(ROS2_GAMMA * h), A);
-    if (minv) return edl__dense_invert(s->dense, A, s->nominal, minv);
+    if (minv) return edl__dense_invert(s->dense, A, edl__sls_scale(LS), minv);
     edl__sls_set_strict(LS, strict);
     int st = SUNLinSolSetup(LS, A);
     edl__sls_set_strict(LS, 0);
@@ -164,7 +164,7 @@ static int fixed_attempt(edl_sim *s, double h, int how) {
         if (fixed_jacobian(s, h, f0, how == FIX_FRESH, A)) return -1;
         SUNMatScaleAddI(-(ROS2_GAMMA * h), A); /* M = I - g h W */
         if (s->minv) {
-            st = edl__dense_invert(s->dense, A, s->nominal, s->minv);
+            st = edl__dense_invert(s->dense, A, edl__sls_scale(LS), s->minv);
         } else {
             /* a near-singular M from a partly aged W: retaken with a fresh one
              * (fixed_step) rather than refactorised with new pivots (allocations) */

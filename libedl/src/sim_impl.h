@@ -152,6 +152,9 @@ void edl__sls_set_strict(SUNLinearSolver LS, int strict);
 /* Entries KLU's solve runs through (L, U, off-diagonal blocks); 0 before
  * the first factorisation. */
 double edl__klu_solve_entries(SUNLinearSolver LS);
+/* nominal[col] / nominal[row] per entry of LS's pattern (the scaling it
+ * hands KLU), owned by LS. */
+const double *edl__sls_scale(SUNLinearSolver LS);
 /* State i has EDL_STATE_POSITIVE; *comp its component. */
 int edl__is_positive(const edl_sim *s, int i, int *comp);
 
@@ -182,10 +185,11 @@ void edl__dense_ws_free(edl__dense_ws *w);
  * that is the LAPACK, set to one thread process-wide); 1 if available.
  * Thread-safe.  The other functions need it. */
 int edl__dense_available(void);
-/* minv = (D^-1 M D)^-1, D = diag(nominal), M sparse (the system's
- * pattern); column-major with leading dimension edl__dense_ld(n), the
- * padding rows zero.  0 ok, -1 M singular. */
-int edl__dense_invert(edl__dense_ws *w, SUNMatrix M, const double *nominal, double *minv);
+/* minv = (D^-1 M D)^-1, D = diag(nominal), M sparse (the system's pattern,
+ * scale its entries' nominal[col] / nominal[row]: edl__sls_scale);
+ * column-major with leading dimension edl__dense_ld(n), the padding rows
+ * zero.  0 ok, -1 M singular. */
+int edl__dense_invert(edl__dense_ws *w, SUNMatrix M, const double *scale, double *minv);
 /* x = D minv (D^-1 b); x may be b. */
 void edl__dense_solve(const edl__dense_ws *w, const double *minv, const double *nominal, const double *b, double *x);
 

@@ -133,6 +133,8 @@ static int sls_free(SUNLinearSolver S) {
     return 0;
 }
 
+const double *edl__sls_scale(SUNLinearSolver LS) { return ((scaled_ls *)LS->content)->scale; }
+
 double edl__klu_solve_entries(SUNLinearSolver LS) {
     sun_klu_numeric *num = SUNLinSol_KLUGetNumeric(((scaled_ls *)LS->content)->klu);
     return num ? (double)num->lnz + (double)num->unz + (double)num->nzoff : 0.0;
