@@ -97,7 +97,7 @@ $(BUILD)/python.stamp: $(VENV)/.stamp $(wildcard bindings/python/edl/*.py)
 	  echo "$(CURDIR)/bindings/python" > $$site/edl.pth
 	@touch $@
 
-$(BUILD)/tests/%: tests/c/%.c tests/c/check.h tests/c/alloc_count.h $(LIBEDL)
+$(BUILD)/tests/%: tests/c/%.c $(wildcard tests/c/*.h) $(LIBEDL)
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS) -Itests/c -o $@ $< -L$(BUILD)/lib -ledl -Wl,-rpath,'$$ORIGIN/../lib' \
 	  $(LDLIBS_CORE)

@@ -13,6 +13,7 @@
  *  - the initial flow is choked and equals Cd A p0 sqrt(gamma/(R T0))
  *    (2/(gamma+1))^((gamma+1)/(2(gamma-1))) with the medium's gamma. */
 #include "check.h"
+#include "sim_registry.h"
 #include "edl/sim.h"
 
 static const char *adiabatic =
@@ -52,10 +53,8 @@ static edl_sim *make(const char *text, edl_registry *reg, edl_log *log, edl_mode
 }
 
 int main(void) {
-    int verbose = 0;
-    edl_log log = {edl_log_stderr, &verbose, 0};
-    edl_registry *reg = edl_registry_create(&log);
-    edl_registry_load_dir(reg, "build/plugins");
+    edl_log log = SIM_TEST_LOG;
+    edl_registry *reg = sim_test_registry(&log, 0);
     edl_model *m;
     static rows r;
 

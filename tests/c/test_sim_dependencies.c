@@ -7,6 +7,7 @@
  * manifold's rows, the ECU's commands keep the torque feedback out of the
  * throttle's and valves' neighbours. */
 #include "check.h"
+#include "sim_registry.h"
 #include "edl/csv.h"
 #include "edl/model.h"
 #include "edl/registry.h"
@@ -90,10 +91,8 @@ static int idx(edl_sim *s, const char *name) {
 }
 
 int main(void) {
-    int verbose = 0;
-    edl_log log = {edl_log_stderr, &verbose, 0};
-    edl_registry *reg = edl_registry_create(&log);
-    edl_registry_load_dir(reg, "build/plugins");
+    edl_log log = SIM_TEST_LOG;
+    edl_registry *reg = sim_test_registry(&log, 0);
 
     const double t_steps[] = {0.0, 30.0, 95.0, 160.0};
     const double t_whtc[] = {1.0, 40.0, 120.0, 260.0};

@@ -7,6 +7,7 @@
  * change nothing (same steps, same trajectory bit for bit), and it is the
  * stricter of the two at the same rtol. */
 #include "check.h"
+#include "sim_registry.h"
 #include "edl/sim.h"
 
 #define NQUIET 60
@@ -56,10 +57,8 @@ static double err(const rows *a, const rows *ref) {
 }
 
 int main(void) {
-    int verbose = 0;
-    edl_log log = {edl_log_stderr, &verbose, 0};
-    edl_registry *reg = edl_registry_create(&log);
-    edl_registry_load_dir(reg, "build/plugins");
+    edl_log log = SIM_TEST_LOG;
+    edl_registry *reg = sim_test_registry(&log, 0);
     long n_ref, n_rms1, n_rmsq, n_max1, n_maxq;
     rows ref = run(reg, &log, 0, 1e-11, EDL_NORM_RMS, &n_ref);
     rows rms1 = run(reg, &log, 0, 1e-5, EDL_NORM_RMS, &n_rms1);

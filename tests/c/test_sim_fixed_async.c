@@ -22,6 +22,7 @@
  *    old mode's matrix at every job;
  *  - the options: L < 0 and L with jac_refresh_steps > 1 are refused. */
 #include "check.h"
+#include "sim_registry.h"
 #include "fixed_chain.h"
 
 static const char *decay =
@@ -62,11 +63,8 @@ static void check_switch(edl_registry *reg, edl_log *log) {
 }
 
 int main(void) {
-    int verbose = 0;
-    edl_log log = {edl_log_stderr, &verbose, 0};
-    edl_registry *reg = edl_registry_create(&log);
-    edl_registry_load_dir(reg, "build/plugins");
-    edl_registry_load_dir(reg, "build/test-plugins");
+    edl_log log = SIM_TEST_LOG;
+    edl_registry *reg = sim_test_registry(&log, 1);
     edl_model *m = edl_model_parse(chain_yaml, strlen(chain_yaml), "chain.yaml", ".", reg, &log);
     CHECK(m != NULL, "model parses");
     if (!m) return check_done();

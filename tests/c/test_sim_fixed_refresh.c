@@ -10,13 +10,12 @@
  *    counted over glibc's entries as in bench/bench_run.c; not under ASan,
  *    which supplies its own). */
 #include "check.h"
+#include "sim_registry.h"
 #include "fixed_chain.h"
 
 int main(void) {
-    int verbose = 0;
-    edl_log log = {edl_log_stderr, &verbose, 0};
-    edl_registry *reg = edl_registry_create(&log);
-    edl_registry_load_dir(reg, "build/plugins");
+    edl_log log = SIM_TEST_LOG;
+    edl_registry *reg = sim_test_registry(&log, 0);
     edl_model *m = edl_model_parse(chain_yaml, strlen(chain_yaml), "chain.yaml", ".", reg, &log);
     CHECK(m != NULL, "model parses");
     if (!m) return check_done();

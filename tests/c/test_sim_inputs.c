@@ -10,6 +10,7 @@
  * the jump), also with 1 ms steps, whose sum reaches a row only to rounding.
  * Rows at a cycle row show that row's held value. */
 #include "check.h"
+#include "sim_registry.h"
 #include "edl/csv.h"
 #include "edl/model.h"
 #include "edl/registry.h"
@@ -69,10 +70,8 @@ static void run(edl_model *m, edl_csv *c, edl_log *log, double fixed_step, const
 }
 
 int main(void) {
-    int verbose = 0;
-    edl_log log = {edl_log_stderr, &verbose, 0};
-    edl_registry *reg = edl_registry_create(&log);
-    edl_registry_load_dir(reg, "build/plugins");
+    edl_log log = SIM_TEST_LOG;
+    edl_registry *reg = sim_test_registry(&log, 0);
     edl_model *m = edl_model_parse(model_text, strlen(model_text), "inputs.yaml", ".", reg, &log);
     edl_csv *c = edl_csv_parse(cycle_text, strlen(cycle_text), "cycle.csv", &log);
     CHECK(m && c, "model and cycle parse");

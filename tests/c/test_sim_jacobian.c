@@ -4,6 +4,7 @@
  * structural pattern covers every non-zero, and colouring saves
  * evaluations.  Network: six volumes in series between two ambients. */
 #include "check.h"
+#include "sim_registry.h"
 #include "edl/sim.h"
 
 /* ambient -> orifice -> v1 -> orifice -> ... -> v6 -> orifice -> ambient */
@@ -22,10 +23,8 @@ static void chain(char *buf, size_t cap, int nv) {
 }
 
 int main(void) {
-    int verbose = 0;
-    edl_log log = {edl_log_stderr, &verbose, 0};
-    edl_registry *reg = edl_registry_create(&log);
-    edl_registry_load_dir(reg, "build/plugins");
+    edl_log log = SIM_TEST_LOG;
+    edl_registry *reg = sim_test_registry(&log, 0);
     static char text[8192];
     chain(text, sizeof text, 6);
     edl_model *m = edl_model_parse(text, strlen(text), "chain.yaml", ".", reg, &log);

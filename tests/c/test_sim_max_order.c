@@ -5,6 +5,7 @@
  * steps than BDF2, BDF2 more than the default (up to 5), and every run ends
  * on the same pressure within its tolerance. */
 #include "check.h"
+#include "sim_registry.h"
 #include "edl/sim.h"
 
 static const char text[] =
@@ -34,10 +35,8 @@ static double run(edl_model *m, edl_log *log, double rtol, int max_order, long *
 }
 
 int main(void) {
-    int verbose = 0;
-    edl_log log = {edl_log_stderr, &verbose, 0};
-    edl_registry *reg = edl_registry_create(&log);
-    edl_registry_load_dir(reg, "build/plugins");
+    edl_log log = SIM_TEST_LOG;
+    edl_registry *reg = sim_test_registry(&log, 0);
     edl_model *m = edl_model_parse(text, strlen(text), "tank.yaml", ".", reg, &log);
     CHECK(m != NULL, "model parses");
     if (m) {

@@ -14,6 +14,7 @@
  *   - fixed step keeps the whole matrix (a W-method's error grows with W - J). */
 #include <math.h>
 #include "check.h"
+#include "sim_registry.h"
 #include "edl/sim.h"
 
 /* Index of entry (i, j) in a CSC pattern, -1 if absent. */
@@ -73,10 +74,8 @@ static edl_sim *start(edl_model *m, const edl_csv *c, edl_log *log, edl_trace_co
 }
 
 int main(void) {
-    int verbose = 0;
-    edl_log log = {edl_log_stderr, &verbose, 0};
-    edl_registry *reg = edl_registry_create(&log);
-    edl_registry_load_dir(reg, "build/plugins");
+    edl_log log = SIM_TEST_LOG;
+    edl_registry *reg = sim_test_registry(&log, 0);
     edl_model *m = edl_model_load(TEST_DATA("engines/truck13l/truck13l_eecu.yaml"), reg, &log);
     edl_csv *c = m ? edl_csv_load(TEST_DATA("cycles/whtc_truck13l.csv"), &log) : NULL;
     CHECK(c != NULL, "truck13l_eecu and the WHTC load");
