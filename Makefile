@@ -65,6 +65,10 @@ $(BUILD)/obj/libedl/%.o: libedl/src/%.c $(CORE_HDR) | deps-apt
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS) -fvisibility=default -c $< -o $@
 
+# the vector kernels (nvector_ops.c) vectorised: -O3's loop vectoriser with
+# runtime alias checks; ISO C mode keeps each element's rounding (no FMA)
+$(BUILD)/obj/libedl/nvector_ops.o: CFLAGS += -O3
+
 $(LIBEDL): $(CORE_OBJ)
 	@mkdir -p $(@D)
 	$(CC) -shared -o $@ $^ $(LDLIBS_CORE)

@@ -323,13 +323,13 @@ static int start_async(edl_sim *s) {
 int edl__start_fixed(edl_sim *s) {
     if (edl__ensure_linear(s)) return -1;
     if (!s->constraints) { /* the positive states, looked up once (not per step) */
-        s->constraints = N_VNew_Serial(s->n, s->sunctx);
+        s->constraints = edl__nv_new(s->n, s->sunctx);
         double *cs = N_VGetArrayPointer(s->constraints);
         for (int i = 0; i < s->n; i++) { int c; cs[i] = edl__is_positive(s, i, &c) ? 1.0 : 0.0; }
     }
     if (!s->kv) {
-        s->kv = N_VNew_Serial(s->n, s->sunctx);
-        s->bv = N_VNew_Serial(s->n, s->sunctx);
+        s->kv = edl__nv_new(s->n, s->sunctx);
+        s->bv = edl__nv_new(s->n, s->sunctx);
         s->k1 = calloc(s->n, sizeof(double));
         s->k2 = calloc(s->n, sizeof(double));
         s->xs = calloc(s->n, sizeof(double));

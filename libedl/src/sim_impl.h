@@ -173,6 +173,12 @@ int edl__fixed_matrix(edl_sim *s, double t, const double *x, double h, SUNMatrix
 /* The instances' step_completed at (t, x), after an evaluation there. */
 void edl__step_completed(edl_sim *s, double t, const double *x);
 
+/* ---- nvector_ops.c --------------------------------------------------------- */
+/* A serial N_Vector of n elements (SUNDIALS' own) whose arithmetic is the
+ * project's compiled copy of nvector_serial.c's (same results); its clones
+ * share it.  NULL if out of memory.  Free with N_VDestroy. */
+N_Vector edl__nv_new(sunindextype n, SUNContext ctx);
+
 /* ---- dense_solve.c: the async fixed step's dense mode --------------------- */
 #define DENSE_BLOCK 8
 /* Rows a dense inverse's column takes: n rounded up to DENSE_BLOCK (the

@@ -237,7 +237,7 @@ static sunrealtype wmax_norm(N_Vector x, N_Vector w) {
 static int ensure_sundials(edl_sim *s) {
     if (s->yv) return 0;
     if (!s->sunctx && SUNContext_Create(NULL, &s->sunctx)) return -1;
-    s->yv = N_VNew_Serial(s->n, s->sunctx);
+    s->yv = edl__nv_new(s->n, s->sunctx);
     s->sun_colptr = malloc((size_t)(s->n + 1) * sizeof(sunindextype));
     s->sun_rowind = malloc((size_t)(s->nnz + 1) * sizeof(sunindextype));
     if (!s->yv || !s->sun_colptr || !s->sun_rowind) return -1;
@@ -390,9 +390,9 @@ static int start_cvode(edl_sim *s) {
     if (!s->cvode || CVodeInit(s->cvode, cv_rhs, s->t, s->yv)) return -1;
     CVodeSetUserData(s->cvode, s);
     CVodeSetErrHandlerFn(s->cvode, sun_err, s);
-    s->abstol = N_VNew_Serial(s->n, s->sunctx);
+    s->abstol = edl__nv_new(s->n, s->sunctx);
     if (s->constraints) N_VDestroy(s->constraints); /* from a fixed-step start */
-    s->constraints = N_VNew_Serial(s->n, s->sunctx);
+    s->constraints = edl__nv_new(s->n, s->sunctx);
     double *at = N_VGetArrayPointer(s->abstol), *cs = N_VGetArrayPointer(s->constraints);
     int any_pos = 0;
     for (int c = 0; c < s->nc; c++)
@@ -849,7 +849,7 @@ static int newton(edl_sim *s) {
         s->row_live = calloc((size_t)s->n + 1, 1);
     }
     memcpy(s->x_held, s->x, (size_t)s->n * sizeof(double));
-    N_Vector x = N_VNew_Serial(s->n, s->sunctx), us = N_VClone(x), fs = N_VClone(x), cons = N_VClone(x);
+    N_Vector x = edl__nv_new(s->n, s->sunctx), us = N_VClone(x), fs = N_VClone(x), cons = N_VClone(x);
     double *u = N_VGetArrayPointer(us), *f = N_VGetArrayPointer(fs), *c = N_VGetArrayPointer(cons);
     for (int ci = 0; ci < s->nc; ci++)
         for (int j = 0; j < s->nx[ci]; j++) {
