@@ -365,6 +365,13 @@ static int make_newton_solver(edl_sim *s) {
      * AMD gives the sparser factors (truck13l: L+U 3384 entries against
      * 3978, 65 k flops against 90 k a factorisation) */
     if (klu) SUNLinSol_KLUSetOrdering(klu, 0);
+    /* No row scaling by KLU (scale -1: none, and no check of the matrix,
+     * which is built here): the wrapper below already hands it the
+     * nominal-scaled matrix, and klu_scale's pass over it was 3.6 % of the
+     * truck13l WHTC run (first 600 s, fast setting: 6.97 -> 6.72 G
+     * instructions; steps 69 105 -> 69 136, error 0.230 -> 0.196 %, fewer
+     * allocations: no more fresh factorisations) */
+    if (klu) SUNLinSol_KLUGetCommon(klu)->scale = -1;
     s->LS = scaled_klu(s, klu, NULL, s->A);
     return s->LS ? 0 : -1;
 }
