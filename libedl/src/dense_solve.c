@@ -95,17 +95,58 @@ int edl__dense_invert(edl__dense_ws *w, SUNMatrix M, const double *scale, double
     return info ? -1 : 0;
 }
 
+/* x = D minv D^-1 b, 16 rows at a time (8 for the last block when ld is
+ * not a multiple of 16): a block's sums stay in registers over all the
+ * columns (the column-by-column form stored and reloaded the whole of y for
+ * every column: 16.5 k instructions a solve at n = 101 under AVX2).  Each
+ * sum still adds the columns in order, so the results are the column
+ * form's, bit for bit.  GCC's vector type spells out the registers (its
+ * vectoriser kept such sums in memory); other compilers take the loop. */
+#if defined(__GNUC__)
+typedef double dense_v4 __attribute__((vector_size(4 * sizeof(double))));
+#define DENSE_V 4
+#endif
 DENSE_CLONES
 void edl__dense_solve(const edl__dense_ws *w, const double *restrict minv, const double *restrict nominal,
                       const double *b, double *x) {
-    int n = w->n, ld = w->ld, nb = ld / DENSE_BLOCK;
-    double *restrict y = w->y;
-    for (int i = 0; i < ld; i++) y[i] = 0.0;
-    for (int j = 0; j < n; j++) {
-        const double *restrict c = minv + (size_t)j * ld;
-        double bj = b[j] / nominal[j];
-        for (int q = 0; q < nb; q++)
-            for (int k = 0; k < DENSE_BLOCK; k++) y[DENSE_BLOCK * q + k] += c[DENSE_BLOCK * q + k] * bj;
+    int n = w->n, ld = w->ld;
+    double *restrict bs = w->y;
+    for (int j = 0; j < n; j++) bs[j] = b[j] / nominal[j]; /* b is read here only: x may be b */
+    for (int r0 = 0; r0 < ld;) {
+        int nr = ld - r0 >= 2 * DENSE_BLOCK ? 2 * DENSE_BLOCK : DENSE_BLOCK;
+        double acc[2 * DENSE_BLOCK];
+#if defined(__GNUC__)
+        dense_v4 a[4] = {{0.0, 0.0, 0.0, 0.0}, {0.0, 0.0, 0.0, 0.0}, {0.0, 0.0, 0.0, 0.0}, {0.0, 0.0, 0.0, 0.0}};
+        if (nr == 2 * DENSE_BLOCK) {
+            for (int j = 0; j < n; j++) {
+                const double *c = minv + (size_t)j * ld + r0;
+                dense_v4 bj = {bs[j], bs[j], bs[j], bs[j]}, c0, c1, c2, c3;
+                memcpy(&c0, c, sizeof c0);
+                memcpy(&c1, c + DENSE_V, sizeof c1);
+                memcpy(&c2, c + 2 * DENSE_V, sizeof c2);
+                memcpy(&c3, c + 3 * DENSE_V, sizeof c3);
+                a[0] += c0 * bj;
+                a[1] += c1 * bj;
+                a[2] += c2 * bj;
+                a[3] += c3 * bj;
+            }
+        } else {
+            for (int j = 0; j < n; j++) {
+                const double *c = minv + (size_t)j * ld + r0;
+                dense_v4 bj = {bs[j], bs[j], bs[j], bs[j]}, c0, c1;
+                memcpy(&c0, c, sizeof c0);
+                memcpy(&c1, c + DENSE_V, sizeof c1);
+                a[0] += c0 * bj;
+                a[1] += c1 * bj;
+            }
+        }
+        memcpy(acc, a, (size_t)nr * sizeof(double));
+#else
+        for (int k = 0; k < nr; k++) acc[k] = 0.0;
+        for (int j = 0; j < n; j++)
+            for (int k = 0; k < nr; k++) acc[k] += minv[(size_t)j * ld + r0 + k] * bs[j];
+#endif
+        for (int k = 0; k < nr && r0 + k < n; k++) x[r0 + k] = acc[k] * nominal[r0 + k];
+        r0 += nr;
     }
-    for (int i = 0; i < n; i++) x[i] = y[i] * nominal[i];
 }
