@@ -16,9 +16,9 @@
  * linked OpenBLAS starts its threads in every process of the library (and
  * made glibc's printf of edl-run's CSV 1.3 % slower).  Without LAPACK the
  * async step solves with KLU.  The columns are padded to a multiple of
- * DENSE_BLOCK rows so that the inner loop has a fixed trip count every
- * compiler vectorises at -O2; target_clones picks AVX-512 / AVX2 at load
- * time where GCC offers it. */
+ * DENSE_BLOCK rows, so that the product runs in whole blocks of rows held
+ * in vector registers; target_clones picks AVX-512 / AVX2 at load time
+ * where GCC offers it. */
 #define _GNU_SOURCE
 #include <dlfcn.h>
 #include <pthread.h>
