@@ -17,8 +17,13 @@ static int bs_or(uint64_t *d, const uint64_t *s, int w) {
     return ch;
 }
 
-/* Edges "B reads what A's compute_outputs wrote": A owns a node B has a
- * FLOW port on, or A's output feeds an input of B. */
+/* Edges "B's compute_outputs reads what A's wrote": A owns a node B has a
+ * FLOW port on, or A's output feeds an input of B, and something B writes
+ * in outputs() reads that port or input by B's declared dependencies
+ * (outputs_read; derivatives run after every output).  An input read only
+ * in derivatives (an ECU's integrator on the measured torque) orders
+ * nothing: without this the EECU and the cylinder it fuels formed a false
+ * cycle, evaluated three times an RHS. */
 typedef struct { int *from, *to, n, cap; } edges;
 static void edge_add(edges *E, int a, int b) {
     if (E->n == E->cap) {
@@ -151,6 +156,20 @@ static void dep_masks(const edl_component_desc *d, const dep_view *v, edl_result
     if (d->nports > 64 && *ports) *ports = EDL_DEP_ALL;
     if (d->ninputs > 64 && *inputs) *inputs = EDL_DEP_ALL;
     if (d->nstates > 64 && *states) *states = EDL_DEP_ALL;
+}
+
+/* 1 when a value component c writes in outputs() (a port's flow or
+ * potential, an output) reads its port p (is_port) or its input p. */
+static int outputs_read(const edl_sim *s, int c, int is_port, uint32_t p) {
+    const edl_component_desc *d = s->inst[c].d;
+    dep_view v = {d->get_extension ? d->get_extension(EDL_EXT_DEPENDENCIES) : NULL, (d->flags & EDL_FEEDTHROUGH) != 0};
+    for (uint32_t r = 0; r < d->nports + d->noutputs; r++) {
+        uint64_t mp, mi, ms;
+        int isport = r < d->nports;
+        dep_masks(d, &v, isport ? EDL_RESULT_PORT : EDL_RESULT_OUTPUT, isport ? r : r - d->nports, &mp, &mi, &ms);
+        if (mask_has(is_port ? mp : mi, p)) return 1;
+    }
+    return 0;
 }
 
 static void or_states(uint64_t *set, const edl_sim *s, int c, uint64_t states) {
@@ -454,7 +473,7 @@ static int wire(edl_sim *s, edges *reads) {
             int src = nd->ends[0].comp;
             for (int j = 1; j < nd->n; j++) {
                 s->usrc[nd->ends[j].comp][nd->ends[j].index] = &s->y[src][nd->ends[0].index];
-                edge_add(reads, src, nd->ends[j].comp);
+                if (outputs_read(s, nd->ends[j].comp, 0, (uint32_t)nd->ends[j].index)) edge_add(reads, src, nd->ends[j].comp);
             }
             continue;
         }
@@ -474,7 +493,7 @@ static int wire(edl_sim *s, edges *reads) {
             pio->state = sn->state;
             pio->connected = 1;
             sn->flows[j - 1] = pio->flow;
-            edge_add(reads, sn->comp, nd->ends[j].comp);
+            if (outputs_read(s, nd->ends[j].comp, 1, (uint32_t)nd->ends[j].index)) edge_add(reads, sn->comp, nd->ends[j].comp);
         }
     }
     s->in_val = calloc(m->ninputs + 1, sizeof(double));

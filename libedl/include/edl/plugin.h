@@ -324,7 +324,11 @@ struct edl_host {
  * EDL_FEEDTHROUGH (FMI 3's ModelStructure, at port level).  The host builds
  * the Jacobian's sparsity pattern from it: a cylinder block whose intake
  * flow reads the intake port and the crank but not the exhaust port keeps
- * the exhaust manifold's states out of the intake manifold's rows.
+ * the exhaust manifold's states out of the intake manifold's rows.  It also
+ * orders the evaluation: a component's outputs() runs after the writers of
+ * only those ports and inputs its outputs-phase results read, so an input
+ * read in derivatives() alone (a controller's integrator on a measurement)
+ * closes no algebraic cycle.
  * A result is one of
  *   EDL_RESULT_PORT        port `index`: the flow a FLOW port writes, the
  *                          potential a NODE port writes;
@@ -340,8 +344,9 @@ struct edl_host {
  * that is not listed, and every result of a component without the
  * extension, reads all its component's ports, inputs and states (a
  * component without EDL_FEEDTHROUGH: its states only, for what outputs()
- * writes).  Declaring too little gives the solver a wrong Jacobian: the
- * host's tests compare declarations with finite differences.  The returned
+ * writes).  Declaring too little gives the solver a wrong Jacobian, and
+ * outputs() values read before they are written: the host's tests compare
+ * declarations with finite differences.  The returned
  * table is static and immutable; it may be read from any thread. */
 #define EDL_EXT_DEPENDENCIES "org.edl.dependencies/1"
 #define EDL_DEP_ALL UINT64_MAX

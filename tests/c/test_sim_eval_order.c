@@ -1,0 +1,54 @@
+/* test_sim_eval_order — the evaluation order follows what outputs() reads by
+ * the components' declared dependencies (sim_build.c, outputs_read): a loop
+ * closed only through a controller's derivative (tests/plugins/loop_pair.c:
+ * cmd = z + bias, z' = k (ref - meas), meas = g cmd) is no algebraic cycle,
+ * so each component's outputs() runs once a right-hand side (the
+ * component-level cycle ran each three times), and the derivative sees the
+ * settled loop: z' = k (ref - g (z + bias)). */
+#include <dlfcn.h>
+#include "check.h"
+#include "sim_registry.h"
+#include "edl/sim.h"
+
+static const char text[] =
+    "components:\n"
+    "  ctl: {plugin: test.integral_ctl, k: 2, ref: 1}\n"
+    "  plant: {plugin: test.gain, g: 3}\n"
+    "connections:\n"
+    "  - [ctl.cmd, plant.u]\n"
+    "  - [plant.y, ctl.meas]\n"
+    "inputs:\n"
+    "  bias: ctl.bias\n"
+    "outputs: {y: plant.y}\n";
+
+int main(void) {
+    edl_log log = SIM_TEST_LOG;
+    edl_registry *reg = sim_test_registry(&log, 1);
+    edl_model *m = edl_model_parse(text, strlen(text), "loop.yaml", ".", reg, &log);
+    CHECK(m != NULL, "model parses");
+    void *so = dlopen("build/test-plugins/loop_pair.so", RTLD_NOW | RTLD_NOLOAD);
+    long *calls = so ? dlsym(so, "loop_pair_output_calls") : NULL;
+    CHECK(calls != NULL, "the plugin's counter is found");
+    if (m && calls) {
+        edl_sim_options o;
+        edl_sim_options_default(&o);
+        edl_sim *s = edl_sim_create(m, &o, &log);
+        CHECK(s != NULL, "simulation builds");
+        if (s) {
+            CHECK(edl_sim_set_input(s, "bias", 0.5) == 0, "bias set");
+            double x = 0.25, xdot = 0.0;
+            *calls = 0;
+            CHECK(edl_sim_rhs(s, 0.0, &x, &xdot) == 0, "rhs evaluates");
+            CHECK(*calls == 2, "each outputs() once a right-hand side: %ld calls", *calls);
+            CHECK_REL(xdot, 2.0 * (1.0 - 3.0 * (0.25 + 0.5)), 1e-15, 1e-12);
+            x = -1.0;
+            CHECK(edl_sim_rhs(s, 0.0, &x, &xdot) == 0, "rhs evaluates again");
+            CHECK_REL(xdot, 2.0 * (1.0 - 3.0 * (-1.0 + 0.5)), 1e-15, 1e-12);
+            edl_sim_free(s);
+        }
+    }
+    if (so) dlclose(so);
+    edl_model_free(m);
+    edl_registry_free(reg);
+    return check_done();
+}
