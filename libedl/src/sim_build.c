@@ -522,67 +522,78 @@ static int wire(edl_sim *s, edges *reads) {
     return 0;
 }
 
-/* A cyclic group must settle: one more pass may not change any value it
- * writes, else the cycle is a true algebraic loop. */
-static int check_cycles(edl_sim *s) {
-    for (int g = 0; g < s->ngroups; g++) if (s->groups[g].passes > 1) goto has;
-    return 0;
-has:
-    edl__inputs_at(s, 0.0);
-    for (int i = 0; i < s->m->ninputs; i++) if (isnan(s->in_val[i])) s->in_val[i] = 0.0;
-    if (edl__rhs(s, 0.0, s->x, s->xdot) < 0) return -1;
-    for (int g = 0; g < s->ngroups; g++) {
-        eval_group *gr = &s->groups[g];
-        if (gr->passes <= 1) continue;
-        size_t total = 0;
-        for (int q = 0; q < gr->len; q++) {
-            int c = s->order[gr->start + q];
-            total += s->inst[c].d->noutputs + (size_t)s->inst[c].d->nports * (EDL_SLOT / sizeof(double)) * 2;
-        }
-        double *snap = malloc((total + 1) * sizeof(double));
-        int pass;
-        for (pass = 0; pass < 2; pass++) {
-            size_t k = 0;
-            int differ = 0;
-            for (int q = 0; q < gr->len; q++) {
-                int c = s->order[gr->start + q];
+/* check_order's two passes: the values after the outputs phase into snap,
+ * then each component once more and compared (-1 and logged on a change). */
+static int order_settles(edl_sim *s, double *snap, size_t nd) {
+    for (int pass = 0, bad = -1; pass < 2 && bad < 0; pass++) {
+        size_t k = 0;
+        for (int g = 0; g < s->ngroups && bad < 0; g++)
+            for (int q = 0; q < s->groups[g].len && bad < 0; q++) {
+                int c = s->order[s->groups[g].start + q];
                 const edl_component_desc *d = s->inst[c].d;
+                if (pass) { /* once more, inputs gathered as run_group does */
+                    for (uint32_t j = 0; j < d->ninputs; j++) s->u[c][j] = *s->usrc[c][j];
+                    edl_eval ev = {0.0, s->x + s->xoff[c], s->ports[c], s->u[c], s->y[c], NULL};
+                    d->compute_outputs(s->inst[c].self, &ev);
+                }
+                int differ = 0;
                 for (uint32_t j = 0; j < d->noutputs; j++, k++) {
                     if (pass && memcmp(&snap[k], &s->y[c][j], sizeof(double))) differ = 1;
                     snap[k] = s->y[c][j];
                 }
                 for (uint32_t p = 0; p < d->nports; p++)
-                    for (int part = 0; part < 2; part++) {
-                        void *ptr = part ? s->ports[c][p].flow : s->ports[c][p].state;
-                        size_t nd = EDL_SLOT / sizeof(double);
+                    for (int part = 0; part < 2; part++, k += nd) {
+                        const void *ptr = part ? s->ports[c][p].flow : s->ports[c][p].state;
                         if (pass && memcmp(&snap[k], ptr, nd * sizeof(double))) differ = 1;
                         memcpy(&snap[k], ptr, nd * sizeof(double));
-                        k += nd;
                     }
-            }
-            if (pass && differ) {
-                char names[512] = "";
-                for (int q = 0; q < gr->len; q++) {
-                    strncat(names, q ? ", " : "", sizeof names - strlen(names) - 1);
-                    strncat(names, s->m->comps[s->order[gr->start + q]].name, sizeof names - strlen(names) - 1);
-                }
-                edl_logf(s->log, EDL_LOG_ERROR, "%s: algebraic loop through components %s (put a volume or a state between them)",
-                         s->m->file, names);
-                free(snap);
-                return -1;
-            }
-            if (!pass) {
-                for (int q = 0; q < gr->len; q++) {
-                    int c = s->order[gr->start + q];
-                    for (uint32_t j = 0; j < s->inst[c].d->ninputs; j++) s->u[c][j] = *s->usrc[c][j];
-                    edl_eval ev = {0.0, s->x + s->xoff[c], s->ports[c], s->u[c], s->y[c], NULL};
-                    s->inst[c].d->compute_outputs(s->inst[c].self, &ev);
+                if (!differ) continue;
+                bad = g;
+                const eval_group *gr = &s->groups[g];
+                if (gr->passes > 1) {
+                    char names[512] = "";
+                    for (int r = 0; r < gr->len; r++) {
+                        strncat(names, r ? ", " : "", sizeof names - strlen(names) - 1);
+                        strncat(names, s->m->comps[s->order[gr->start + r]].name, sizeof names - strlen(names) - 1);
+                    }
+                    edl_logf(s->log, EDL_LOG_ERROR, "%s: algebraic loop through components %s (put a volume or a state between them)",
+                             s->m->file, names);
+                } else {
+                    edl_logf(s->log, EDL_LOG_ERROR,
+                             "%s: component '%s' (%s): its outputs changed when evaluated again at the same state: "
+                             "outputs() reads a port or input its org.edl.dependencies/1 declaration leaves out",
+                             s->m->file, s->m->comps[c].name, d->id);
                 }
             }
-        }
-        free(snap);
+        if (bad >= 0) return -1;
     }
     return 0;
+}
+
+/* One outputs phase must settle every value outputs() writes: evaluated
+ * once more at the same (t, x), in order, no component may write anything
+ * else.  In a cyclic group a change is an algebraic loop; elsewhere the
+ * component read a port or an input before it was written: its
+ * org.edl.dependencies/1 declaration leaves out something its outputs()
+ * reads (the order follows the declarations, outputs_read).  Checked at the
+ * model's given states with NaN inputs as 0; a model that cannot be
+ * evaluated there is not checked (its run reports why). */
+static int check_order(edl_sim *s) {
+    size_t total = 0, nd = EDL_SLOT / sizeof(double);
+    for (int c = 0; c < s->nc; c++) total += s->inst[c].d->noutputs + (size_t)s->inst[c].d->nports * nd * 2;
+    double *snap = malloc((total + 1) * sizeof(double)), *held = malloc(((size_t)s->m->ninputs + 1) * sizeof(double));
+    if (!snap || !held) { free(snap); free(held); return -1; }
+    /* NaN inputs (not given yet) as 0 for the check only: a run still
+     * reports an input left without a value */
+    memcpy(held, s->in_val, (size_t)s->m->ninputs * sizeof(double));
+    for (int i = 0; i < s->m->ninputs; i++) if (isnan(s->in_val[i])) s->in_val[i] = 0.0;
+    edl__inputs_at(s, 0.0);
+    int rc = edl__outputs(s, 0.0, s->x) < 0 ? 0 : order_settles(s, snap, nd);
+    memcpy(s->in_val, held, (size_t)s->m->ninputs * sizeof(double));
+    edl__inputs_at(s, 0.0);
+    free(snap);
+    free(held);
+    return rc;
 }
 
 void edl_sim_options_default(edl_sim_options *o) {
@@ -620,7 +631,7 @@ edl_sim *edl_sim_create(const edl_model *m, const edl_sim_options *o, edl_log *l
     if (!bad) bad = build_fd_plan(s, sout, dep);
     free(sout); free(dep);
     free(reads.from); free(reads.to);
-    if (!bad) bad = check_cycles(s);
+    if (!bad) bad = check_order(s);
     if (bad) { edl_sim_free(s); return NULL; }
     return s;
 }

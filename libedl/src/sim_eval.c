@@ -135,15 +135,21 @@ static int run_derivatives(edl_sim *s, int c, double t, const double *x, double 
     return worst;
 }
 
-int edl__rhs(edl_sim *s, double t, const double *x, double *xdot) {
-    s->st.rhs_evals++;
-    edl__inputs_at(s, t);
+int edl__outputs(edl_sim *s, double t, const double *x) {
     int worst = 0;
     for (int g = 0; g < s->ngroups; g++) {
         int w = run_group(s, &s->groups[g], t, x);
         if (w < 0) return -1;
         worst |= w;
     }
+    return worst;
+}
+
+int edl__rhs(edl_sim *s, double t, const double *x, double *xdot) {
+    s->st.rhs_evals++;
+    edl__inputs_at(s, t);
+    int worst = edl__outputs(s, t, x);
+    if (worst < 0) return -1;
     for (int k = 0; k < s->nnodes; k++) sum_node(&s->nodes[k]);
     for (int q = 0; q < s->nwith_states; q++) {
         int w = run_derivatives(s, s->with_states[q], t, x, xdot);

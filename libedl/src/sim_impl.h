@@ -119,6 +119,9 @@ struct edl_sim {
 /* The right-hand side at (t, x): 0 ok, 1 recoverable (DISCARD / non-finite),
  * -1 error.  Records the failing component. */
 int edl__rhs(edl_sim *s, double t, const double *x, double *xdot);
+/* The outputs phase alone (every group's outputs(), inputs applied by the
+ * caller): 0, 1 recoverable, -1 error. */
+int edl__outputs(edl_sim *s, double t, const double *x);
 /* Coloured FD Jacobian into the CSC value array vals (pattern order);
  * f0 = f(t, x) given. */
 /* Default FD increment of the time integration (why: sim_eval.c, increment()). */

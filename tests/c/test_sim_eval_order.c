@@ -4,7 +4,9 @@
  * cmd = z + bias, z' = k (ref - meas), meas = g cmd) is no algebraic cycle,
  * so each component's outputs() runs once a right-hand side (the
  * component-level cycle ran each three times), and the derivative sees the
- * settled loop: z' = k (ref - g (z + bias)). */
+ * settled loop: z' = k (ref - g (z + bias)).  A component whose outputs()
+ * reads an input its declaration leaves out (test.liar) is caught when the
+ * simulation is built (sim_build.c, check_order): refused, named. */
 #include <dlfcn.h>
 #include "check.h"
 #include "sim_registry.h"
@@ -20,6 +22,21 @@ static const char text[] =
     "inputs:\n"
     "  bias: ctl.bias\n"
     "outputs: {y: plant.y}\n";
+
+/* ctl first, liar after it: with no edge between them (the liar declares no
+ * input) the later one is evaluated first and reads the command unwritten */
+static const char liar_text[] =
+    "components:\n"
+    "  ctl: {plugin: test.integral_ctl}\n"
+    "  liar: {plugin: test.liar}\n"
+    "connections:\n"
+    "  - [ctl.cmd, liar.u]\n"
+    "outputs: {y: liar.y}\n";
+
+static char last_error[1024];
+static void keep_error(void *user, edl_log_level level, const char *msg) {
+    if (level >= EDL_LOG_ERROR) snprintf(last_error, sizeof last_error, "%s", msg);
+}
 
 int main(void) {
     edl_log log = SIM_TEST_LOG;
@@ -46,6 +63,19 @@ int main(void) {
             CHECK_REL(xdot, 2.0 * (1.0 - 3.0 * (-1.0 + 0.5)), 1e-15, 1e-12);
             edl_sim_free(s);
         }
+    }
+    edl_log keep = {keep_error, NULL, 0};
+    edl_model *ml = edl_model_parse(liar_text, strlen(liar_text), "liar.yaml", ".", reg, &keep);
+    CHECK(ml != NULL, "the liar's model parses");
+    if (ml) {
+        edl_sim_options o;
+        edl_sim_options_default(&o);
+        edl_sim *s = edl_sim_create(ml, &o, &keep);
+        CHECK(s == NULL, "a component reading an undeclared input is refused");
+        CHECK(strstr(last_error, "'liar'") && strstr(last_error, "org.edl.dependencies/1"), "the error names it: %s",
+              last_error);
+        edl_sim_free(s);
+        edl_model_free(ml);
     }
     if (so) dlclose(so);
     edl_model_free(m);

@@ -4,8 +4,10 @@
  *                      FEEDTHROUGH (cmd also reads the input `bias`), and it
  *                      declares (org.edl.dependencies/1) that cmd does not
  *                      read `meas`;
- *   test.gain:         y = g u.
- * Both count their outputs() calls in an exported global, so that a test can
+ *   test.gain:         y = g u;
+ *   test.liar:         y = u, but declares that y reads no input (a wrong
+ *                      declaration the host must catch: it orders by it).
+ * They count their outputs() calls in an exported global, so that a test can
  * see how often the host evaluates them per right-hand side. */
 #include "edl/plugin.h"
 
@@ -55,6 +57,17 @@ static edl_status gain_out(void *self, const edl_eval *ev) {
     return EDL_OK;
 }
 
+static edl_status liar_setup(void *self, const edl_host_t *h, void *ctx, const double *p, const char *const *s) {
+    return EDL_OK;
+}
+static edl_status liar_out(void *self, const edl_eval *ev) {
+    loop_pair_output_calls++;
+    ev->y[0] = ev->u[0];
+    return EDL_OK;
+}
+static const edl_dependency liar_deps[] = {{EDL_RESULT_OUTPUT, 0, 0, 0, 0}};
+EDL_DECLARE_DEPENDENCIES(liar_extension, liar_deps)
+
 static const edl_component_desc ctl_desc = {
     sizeof(edl_component_desc), "test.integral_ctl", "1.0", "integral controller, loop closed in derivatives()",
     EDL_FEEDTHROUGH, sizeof(ctl_self), 0, NULL, 2, ctl_params, 1, ctl_states, 2, ctl_inputs, 1, ctl_outputs,
@@ -63,5 +76,9 @@ static const edl_component_desc gain_desc = {
     sizeof(edl_component_desc), "test.gain", "1.0", "y = g u", EDL_FEEDTHROUGH, sizeof(gain_self),
     0, NULL, 1, gain_params, 0, NULL, 1, gain_inputs, 1, gain_outputs, gain_setup, NULL, gain_out, NULL, NULL, NULL,
     NULL};
-static const edl_component_desc *all[] = {&ctl_desc, &gain_desc};
+static const edl_component_desc liar_desc = {
+    sizeof(edl_component_desc), "test.liar", "1.0", "y = u, declared as reading no input", EDL_FEEDTHROUGH, sizeof(int),
+    0, NULL, 0, NULL, 0, NULL, 1, gain_inputs, 1, gain_outputs, liar_setup, NULL, liar_out, NULL, NULL, NULL,
+    liar_extension};
+static const edl_component_desc *all[] = {&ctl_desc, &gain_desc, &liar_desc};
 EDL_DECLARE_PLUGIN("loop_pair", all);
