@@ -522,52 +522,44 @@ static int wire(edl_sim *s, edges *reads) {
     return 0;
 }
 
-/* check_order's two passes: the values after the outputs phase into snap,
- * then each component once more and compared (-1 and logged on a change). */
-static int order_settles(edl_sim *s, double *snap, size_t nd) {
-    for (int pass = 0, bad = -1; pass < 2 && bad < 0; pass++) {
-        size_t k = 0;
-        for (int g = 0; g < s->ngroups && bad < 0; g++)
-            for (int q = 0; q < s->groups[g].len && bad < 0; q++) {
-                int c = s->order[s->groups[g].start + q];
-                const edl_component_desc *d = s->inst[c].d;
-                if (pass) { /* once more, inputs gathered as run_group does */
-                    for (uint32_t j = 0; j < d->ninputs; j++) s->u[c][j] = *s->usrc[c][j];
-                    edl_eval ev = {0.0, s->x + s->xoff[c], s->ports[c], s->u[c], s->y[c], NULL};
-                    d->compute_outputs(s->inst[c].self, &ev);
-                }
-                int differ = 0;
-                for (uint32_t j = 0; j < d->noutputs; j++, k++) {
-                    if (pass && memcmp(&snap[k], &s->y[c][j], sizeof(double))) differ = 1;
-                    snap[k] = s->y[c][j];
-                }
-                for (uint32_t p = 0; p < d->nports; p++)
-                    for (int part = 0; part < 2; part++, k += nd) {
-                        const void *ptr = part ? s->ports[c][p].flow : s->ports[c][p].state;
-                        if (pass && memcmp(&snap[k], ptr, nd * sizeof(double))) differ = 1;
-                        memcpy(&snap[k], ptr, nd * sizeof(double));
-                    }
-                if (!differ) continue;
-                bad = g;
-                const eval_group *gr = &s->groups[g];
-                if (gr->passes > 1) {
-                    char names[512] = "";
-                    for (int r = 0; r < gr->len; r++) {
-                        strncat(names, r ? ", " : "", sizeof names - strlen(names) - 1);
-                        strncat(names, s->m->comps[s->order[gr->start + r]].name, sizeof names - strlen(names) - 1);
-                    }
-                    edl_logf(s->log, EDL_LOG_ERROR, "%s: algebraic loop through components %s (put a volume or a state between them)",
-                             s->m->file, names);
-                } else {
-                    edl_logf(s->log, EDL_LOG_ERROR,
-                             "%s: component '%s' (%s): its outputs changed when evaluated again at the same state: "
-                             "outputs() reads a port or input its org.edl.dependencies/1 declaration leaves out",
-                             s->m->file, s->m->comps[c].name, d->id);
-                }
-            }
-        if (bad >= 0) return -1;
+/* The values component c writes in outputs() (its outputs, its ports'
+ * state and flow slots) from *k on: copied into snap, or compared with it
+ * (1 when any differs).  *k moves past them. */
+static int values_of(const edl_sim *s, int c, double *snap, size_t *k, int compare) {
+    const edl_component_desc *d = s->inst[c].d;
+    size_t nd = EDL_SLOT / sizeof(double);
+    int differ = 0;
+    for (uint32_t j = 0; j < d->noutputs; j++, (*k)++) {
+        if (compare) differ |= memcmp(&snap[*k], &s->y[c][j], sizeof(double)) != 0;
+        else snap[*k] = s->y[c][j];
     }
-    return 0;
+    for (uint32_t p = 0; p < d->nports; p++)
+        for (int part = 0; part < 2; part++, *k += nd) {
+            const void *ptr = part ? s->ports[c][p].flow : s->ports[c][p].state;
+            if (compare) differ |= memcmp(&snap[*k], ptr, nd * sizeof(double)) != 0;
+            else memcpy(&snap[*k], ptr, nd * sizeof(double));
+        }
+    return differ;
+}
+
+/* The error for component c of group gr, whose values changed on another
+ * evaluation: an algebraic loop in a cyclic group, else a declaration that
+ * leaves out something outputs() reads. */
+static void log_unsettled(const edl_sim *s, const eval_group *gr, int c) {
+    if (gr->passes > 1) {
+        char names[512] = "";
+        for (int r = 0; r < gr->len; r++) {
+            strncat(names, r ? ", " : "", sizeof names - strlen(names) - 1);
+            strncat(names, s->m->comps[s->order[gr->start + r]].name, sizeof names - strlen(names) - 1);
+        }
+        edl_logf(s->log, EDL_LOG_ERROR, "%s: algebraic loop through components %s (put a volume or a state between them)",
+                 s->m->file, names);
+    } else {
+        edl_logf(s->log, EDL_LOG_ERROR,
+                 "%s: component '%s' (%s): its outputs changed when evaluated again at the same state: "
+                 "outputs() reads a port or input its org.edl.dependencies/1 declaration leaves out",
+                 s->m->file, s->m->comps[c].name, s->inst[c].d->id);
+    }
 }
 
 /* One outputs phase must settle every value outputs() writes: evaluated
@@ -579,8 +571,9 @@ static int order_settles(edl_sim *s, double *snap, size_t nd) {
  * model's given states with NaN inputs as 0; a model that cannot be
  * evaluated there is not checked (its run reports why). */
 static int check_order(edl_sim *s) {
-    size_t total = 0, nd = EDL_SLOT / sizeof(double);
-    for (int c = 0; c < s->nc; c++) total += s->inst[c].d->noutputs + (size_t)s->inst[c].d->nports * nd * 2;
+    size_t total = 0, k = 0;
+    for (int c = 0; c < s->nc; c++)
+        total += s->inst[c].d->noutputs + (size_t)s->inst[c].d->nports * 2 * (EDL_SLOT / sizeof(double));
     double *snap = malloc((total + 1) * sizeof(double)), *held = malloc(((size_t)s->m->ninputs + 1) * sizeof(double));
     if (!snap || !held) { free(snap); free(held); return -1; }
     /* NaN inputs (not given yet) as 0 for the check only: a run still
@@ -588,7 +581,20 @@ static int check_order(edl_sim *s) {
     memcpy(held, s->in_val, (size_t)s->m->ninputs * sizeof(double));
     for (int i = 0; i < s->m->ninputs; i++) if (isnan(s->in_val[i])) s->in_val[i] = 0.0;
     edl__inputs_at(s, 0.0);
-    int rc = edl__outputs(s, 0.0, s->x) < 0 ? 0 : order_settles(s, snap, nd);
+    int rc = 0;
+    if (edl__outputs(s, 0.0, s->x) >= 0) {
+        for (int q = 0; q < s->nc; q++) values_of(s, s->order[q], snap, &k, 0);
+        k = 0;
+        for (int g = 0; g < s->ngroups && !rc; g++)
+            for (int q = 0; q < s->groups[g].len && !rc; q++) {
+                int c = s->order[s->groups[g].start + q];
+                edl__component_outputs(s, c, 0.0, s->x);
+                if (values_of(s, c, snap, &k, 1)) {
+                    log_unsettled(s, &s->groups[g], c);
+                    rc = -1;
+                }
+            }
+    }
     memcpy(s->in_val, held, (size_t)s->m->ninputs * sizeof(double));
     edl__inputs_at(s, 0.0);
     free(snap);

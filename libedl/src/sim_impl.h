@@ -122,6 +122,8 @@ int edl__rhs(edl_sim *s, double t, const double *x, double *xdot);
 /* The outputs phase alone (every group's outputs(), inputs applied by the
  * caller): 0, 1 recoverable, -1 error. */
 int edl__outputs(edl_sim *s, double t, const double *x);
+/* Component c's outputs() at (t, x), its inputs gathered first; unrecorded. */
+edl_status edl__component_outputs(edl_sim *s, int c, double t, const double *x);
 /* Coloured FD Jacobian into the CSC value array vals (pattern order);
  * f0 = f(t, x) given. */
 /* Default FD increment of the time integration (why: sim_eval.c, increment()). */
