@@ -1,9 +1,11 @@
 /* tests/c/sim_registry.h — the simulator tests' set-up: a log that prints
  * warnings and errors to stderr (edl_log_stderr with no verbosity) and a
  * registry of the plugins built in build/plugins, and of the test plugins
- * in build/test-plugins if asked.  Include after check.h. */
+ * in build/test-plugins if asked, and the counters test plugins export.
+ * Include after check.h. */
 #ifndef EDL_TEST_SIM_REGISTRY_H
 #define EDL_TEST_SIM_REGISTRY_H
+#include <dlfcn.h>
 #include "edl/registry.h"
 
 #define SIM_TEST_LOG {edl_log_stderr, NULL, 0}
@@ -13,6 +15,16 @@ static inline edl_registry *sim_test_registry(edl_log *log, int test_plugins) {
     edl_registry_load_dir(reg, "build/plugins");
     if (test_plugins) edl_registry_load_dir(reg, "build/test-plugins");
     return reg;
+}
+
+/* The counter a test plugin exports (a long named symbol in
+ * build/test-plugins/<plugin>.so, loaded by the registry already); *so the
+ * handle to dlclose (NULL when not loaded), NULL when not found. */
+static inline long *sim_test_counter(const char *plugin, const char *symbol, void **so) {
+    char path[256];
+    snprintf(path, sizeof path, "build/test-plugins/%s.so", plugin);
+    *so = dlopen(path, RTLD_NOW | RTLD_NOLOAD);
+    return *so ? (long *)dlsym(*so, symbol) : NULL;
 }
 
 #endif

@@ -7,7 +7,6 @@
  * settled loop: z' = k (ref - g (z + bias)).  A component whose outputs()
  * reads an input its declaration leaves out (test.liar) is caught when the
  * simulation is built (sim_build.c, check_order): refused, named. */
-#include <dlfcn.h>
 #include "check.h"
 #include "sim_registry.h"
 #include "edl/sim.h"
@@ -43,8 +42,8 @@ int main(void) {
     edl_registry *reg = sim_test_registry(&log, 1);
     edl_model *m = edl_model_parse(text, strlen(text), "loop.yaml", ".", reg, &log);
     CHECK(m != NULL, "model parses");
-    void *so = dlopen("build/test-plugins/loop_pair.so", RTLD_NOW | RTLD_NOLOAD);
-    long *calls = so ? dlsym(so, "loop_pair_output_calls") : NULL;
+    void *so;
+    long *calls = sim_test_counter("loop_pair", "loop_pair_output_calls", &so);
     CHECK(calls != NULL, "the plugin's counter is found");
     if (m && calls) {
         edl_sim_options o;

@@ -4,8 +4,8 @@
  * over growing spans may take 200 000 steps in all (sim_solve.c,
  * initialize_steady); the plugin counts its derivative evaluations, which
  * must stay within two per budgeted step. */
-#include <dlfcn.h>
 #include "check.h"
+#include "sim_registry.h"
 #include "edl/sim.h"
 
 static const char text[] =
@@ -22,8 +22,8 @@ int main(void) {
     edl_registry_load_dir(reg, "build/test-plugins");
     edl_model *m = edl_model_parse(text, strlen(text), "rotor.yaml", ".", reg, &quiet);
     CHECK(m != NULL, "model parses");
-    void *so = dlopen("build/test-plugins/rotor.so", RTLD_NOW | RTLD_NOLOAD);
-    long *calls = so ? dlsym(so, "rotor_derivative_calls") : NULL;
+    void *so;
+    long *calls = sim_test_counter("rotor", "rotor_derivative_calls", &so);
     CHECK(calls != NULL, "the rotor's counter is found");
     if (m && calls) {
         edl_sim_options o;
