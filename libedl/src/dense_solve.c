@@ -101,7 +101,9 @@ int edl__dense_invert(edl__dense_ws *w, SUNMatrix M, const double *scale, double
  * every column: 16.5 k instructions a solve at n = 101 under AVX2).  Each
  * sum still adds the columns in order, so the results are the column
  * form's, bit for bit.  GCC's vector type spells out the registers (its
- * vectoriser kept such sums in memory); other compilers take the loop. */
+ * vectoriser kept such sums in memory); other compilers take the loop.  The
+ * 16- and 8-row bodies are written out: an inline helper over an array of
+ * vector sums kept them in memory too (24.5 k instructions a solve). */
 #if defined(__GNUC__)
 typedef double dense_v4 __attribute__((vector_size(4 * sizeof(double))));
 #define DENSE_V 4
