@@ -88,12 +88,17 @@ static void sum_node(sim_node *sn) {
 /* The outputs of one evaluation group (a feedthrough cycle in passes),
  * each component's inputs gathered first: 0, 1 after a DISCARD (recorded),
  * -1 on an error. */
-edl_status edl__component_outputs(edl_sim *s, int c, double t, const double *x) {
+/* static: run_group's calls stay direct (the exported name below may be
+ * interposed in a shared library, so it would be called through the PLT) */
+static edl_status component_outputs(edl_sim *s, int c, double t, const double *x) {
     const edl_component_desc *d = s->inst[c].d;
     double *u = s->u[c];
     for (uint32_t j = 0; j < d->ninputs; j++) u[j] = *s->usrc[c][j];
     edl_eval ev = {t, x + s->xoff[c], s->ports[c], u, s->y[c], NULL};
     return d->compute_outputs(s->inst[c].self, &ev);
+}
+edl_status edl__component_outputs(edl_sim *s, int c, double t, const double *x) {
+    return component_outputs(s, c, t, x);
 }
 
 static int run_group(edl_sim *s, const eval_group *gr, double t, const double *x) {
@@ -101,7 +106,7 @@ static int run_group(edl_sim *s, const eval_group *gr, double t, const double *x
     for (int pass = 0; pass < gr->passes; pass++)
         for (int q = 0; q < gr->len; q++) {
             int c = s->order[gr->start + q];
-            edl_status st = edl__component_outputs(s, c, t, x);
+            edl_status st = component_outputs(s, c, t, x);
             /* in a cyclic group only the last pass counts: earlier
              * passes may see inputs that are not settled yet */
             if (pass + 1 < gr->passes && st == EDL_DISCARD) continue;
