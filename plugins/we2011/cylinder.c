@@ -42,6 +42,8 @@ enum {
 typedef struct {
     we_host h;
     double p[NPAR];
+    double rc_g;   /* r_c^(gamma_a - 1), from the parameters (setup) */
+    double eta_rc; /* 1 - r_c^(1 - gamma_c) */
 } cylinder;
 
 enum { PORT_INTAKE, PORT_EXHAUST };
@@ -109,6 +111,8 @@ static edl_status setup(void *self, const edl_host_t *host, void *ctx, const dou
     c->h.host = host;
     c->h.ctx = ctx;
     for (int i = 0; i < NPAR; i++) c->p[i] = rp[i];
+    c->rc_g = pow(rp[P_R_C], rp[P_GAMMA_A] - 1.0);
+    c->eta_rc = 1.0 - pow(rp[P_R_C], 1.0 - rp[P_GAMMA_C]);
     return EDL_OK;
 }
 
@@ -135,7 +139,7 @@ static edl_status outputs(void *self, const edl_eval *ev) {
     double lambda_O = W_ei * X_Oim / W_f_O;
     double X_Oe = we_max(0.0, (W_ei * X_Oim - W_f_O) / W_eo);
 
-    double W_ig = P[P_ETA_IGCH] * we_min(1.0, lambda_O) * (1.0 - pow(r_c, 1.0 - P[P_GAMMA_C])) *
+    double W_ig = P[P_ETA_IGCH] * we_min(1.0, lambda_O) * c->eta_rc *
                   u_delta * 1e-6 * q_HV * n_cyl;
     double W_p = P[P_V_D] * (p_em - p_im);
     double nk = n_e / 1000.0;
@@ -144,8 +148,8 @@ static edl_status outputs(void *self, const edl_eval *ev) {
 
     /* Seiliger fixed point */
     double PI_e = p_em / p_im, x_cv = P[P_X_CV], c_va = P[P_C_VA], c_pa = P[P_C_PA];
-    double rc_g = pow(r_c, ga - 1.0);
-    double PI_x = pow(PI_e, 1.0 / ga), PI_T = pow(PI_e, 1.0 - 1.0 / ga);
+    double rc_g = c->rc_g;
+    double PI_x = pow(PI_e, 1.0 / ga), PI_T = PI_e / PI_x; /* PI_e^(1 - 1/ga) */
     double x_r = P[P_X_R_INIT], T_1 = P[P_T_1_INIT], T_e = 0.0;
     int converged = 0;
     for (int k = 0; k < FP_MAXIT && !converged; k++) {
