@@ -65,8 +65,36 @@ static void strongconnect(tarjan *T, int v) {
     }
 }
 
+static void free_cycle(eval_cycle *cy) {
+    if (!cy) return;
+    free(cy->self); free(cy->eval_at); free(cy->change_at); free(cy->status); free(cy->off); free(cy->snap);
+    free(cy);
+}
+
+/* The workspace of the cyclic group order[k .. k+len-1] (eval_cycle). */
+static eval_cycle *new_cycle(const edl_sim *s, int k, int len, const int *self_loop) {
+    eval_cycle *cy = calloc(1, sizeof *cy);
+    if (!cy) return NULL;
+    cy->self = calloc((size_t)len, 1);
+    cy->eval_at = calloc((size_t)len, sizeof(long));
+    cy->change_at = calloc((size_t)len, sizeof(long));
+    cy->status = calloc((size_t)len, sizeof(int));
+    cy->off = calloc((size_t)len + 1, sizeof(size_t));
+    if (cy->self && cy->off)
+        for (int q = 0; q < len; q++) {
+            cy->self[q] = (unsigned char)self_loop[s->order[k + q]];
+            cy->off[q + 1] = cy->off[q] + edl__written_count(s, s->order[k + q]);
+        }
+    if (cy->off) cy->snap = malloc((cy->off[len] + 1) * sizeof(double));
+    if (!cy->self || !cy->eval_at || !cy->change_at || !cy->status || !cy->off || !cy->snap) {
+        free_cycle(cy);
+        return NULL;
+    }
+    return cy;
+}
+
 static int build_order(edl_sim *s, edges *E) {
-    int nc = s->nc;
+    int nc = s->nc, rc = 0;
     tarjan T = {0};
     T.nc = nc;
     T.index = malloc(nc * sizeof(int)); T.low = malloc(nc * sizeof(int));
@@ -99,7 +127,7 @@ static int build_order(edl_sim *s, edges *E) {
     for (int i = 0; i < nc; i++)
         if (!(s->inst[i].d->flags & EDL_FEEDTHROUGH)) {
             s->order[k] = i;
-            s->groups[s->ngroups++] = (eval_group){k, 1, 1};
+            s->groups[s->ngroups++] = (eval_group){k, 1, 1, NULL};
             k++;
         }
     for (int i = 0; i < nc; i++)
@@ -113,13 +141,14 @@ static int build_order(edl_sim *s, edges *E) {
         /* members of one SCC are contiguous in scc_order */
         for (int j = start; j < pos; j++) s->order[k + (j - start)] = T.scc_order[j];
         int cyclic = len > 1 || self_loop[T.scc_order[start]];
-        s->groups[s->ngroups++] = (eval_group){k, len, cyclic ? len + 1 : 1};
+        s->groups[s->ngroups++] = (eval_group){k, len, cyclic ? len + 1 : 1, NULL};
+        if (cyclic && !(s->groups[s->ngroups - 1].cy = new_cycle(s, k, len, self_loop))) rc = -1;
         k += len;
         pos = start;
     }
     free(T.index); free(T.low); free(T.onstack); free(T.stack); free(T.scc_of);
     free(T.scc_order); free(T.scc_size); free(T.adjstart); free(T.adj); free(self_loop);
-    return 0;
+    return rc;
 }
 
 /* ---- sparsity pattern --------------------------------------------------- */
@@ -522,26 +551,6 @@ static int wire(edl_sim *s, edges *reads) {
     return 0;
 }
 
-/* The values component c writes in outputs() (its outputs, its ports'
- * state and flow slots) from *k on: copied into snap, or compared with it
- * (1 when any differs).  *k moves past them. */
-static int values_of(const edl_sim *s, int c, double *snap, size_t *k, int compare) {
-    const edl_component_desc *d = s->inst[c].d;
-    size_t nd = EDL_SLOT / sizeof(double);
-    int differ = 0;
-    for (uint32_t j = 0; j < d->noutputs; j++, (*k)++) {
-        if (compare) differ |= memcmp(&snap[*k], &s->y[c][j], sizeof(double)) != 0;
-        else snap[*k] = s->y[c][j];
-    }
-    for (uint32_t p = 0; p < d->nports; p++)
-        for (int part = 0; part < 2; part++, *k += nd) {
-            const void *ptr = part ? s->ports[c][p].flow : s->ports[c][p].state;
-            if (compare) differ |= memcmp(&snap[*k], ptr, nd * sizeof(double)) != 0;
-            else memcpy(&snap[*k], ptr, nd * sizeof(double));
-        }
-    return differ;
-}
-
 /* The error for component c of group gr, whose values changed on another
  * evaluation: an algebraic loop in a cyclic group, else a declaration that
  * leaves out something outputs() reads. */
@@ -572,8 +581,7 @@ static void log_unsettled(const edl_sim *s, const eval_group *gr, int c) {
  * evaluated there is not checked (its run reports why). */
 static int check_order(edl_sim *s) {
     size_t total = 0, k = 0;
-    for (int c = 0; c < s->nc; c++)
-        total += s->inst[c].d->noutputs + (size_t)s->inst[c].d->nports * 2 * (EDL_SLOT / sizeof(double));
+    for (int c = 0; c < s->nc; c++) total += edl__written_count(s, c);
     double *snap = malloc((total + 1) * sizeof(double)), *held = malloc(((size_t)s->m->ninputs + 1) * sizeof(double));
     if (!snap || !held) { free(snap); free(held); return -1; }
     /* NaN inputs (not given yet) as 0 for the check only: a run still
@@ -583,16 +591,20 @@ static int check_order(edl_sim *s) {
     edl__inputs_at(s, 0.0);
     int rc = 0;
     if (edl__outputs(s, 0.0, s->x) >= 0) {
-        for (int q = 0; q < s->nc; q++) values_of(s, s->order[q], snap, &k, 0);
+        for (int q = 0; q < s->nc; q++) {
+            edl__written_values(s, s->order[q], snap + k, 0);
+            k += edl__written_count(s, s->order[q]);
+        }
         k = 0;
         for (int g = 0; g < s->ngroups && !rc; g++)
             for (int q = 0; q < s->groups[g].len && !rc; q++) {
                 int c = s->order[s->groups[g].start + q];
                 edl__component_outputs(s, c, 0.0, s->x);
-                if (values_of(s, c, snap, &k, 1)) {
+                if (edl__written_values(s, c, snap + k, 1)) {
                     log_unsettled(s, &s->groups[g], c);
                     rc = -1;
                 }
+                k += edl__written_count(s, c);
             }
     }
     memcpy(s->in_val, held, (size_t)s->m->ninputs * sizeof(double));
@@ -664,6 +676,7 @@ void edl_sim_free(edl_sim *s) {
         if (s->usrc) free(s->usrc[i]);
     }
     for (int i = 0; i < s->nnodes; i++) free(s->nodes[i].flows);
+    if (s->groups) for (int g = 0; g < s->ngroups; g++) free_cycle(s->groups[g].cy);
     if (s->state_names) for (int i = 0; i < s->n; i++) free(s->state_names[i]);
     free(s->state_names); free(s->inst); free(s->xoff); free(s->nx);
     free(s->x); free(s->x_init); free(s->nominal); free(s->xdot); free(s->tmp1); free(s->tmp2); free(s->tmp3); free(s->tmp4);

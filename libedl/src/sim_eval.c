@@ -85,10 +85,8 @@ static void sum_node(sim_node *sn) {
     }
 }
 
-/* The outputs of one evaluation group (a feedthrough cycle in passes),
- * each component's inputs gathered first: 0, 1 after a DISCARD (recorded),
- * -1 on an error. */
-/* static: run_group's calls stay direct (the exported name below may be
+/* One component's outputs, its inputs gathered first.
+ * static: run_group's calls stay direct (the exported name below may be
  * interposed in a shared library, so it would be called through the PLT) */
 static edl_status component_outputs(edl_sim *s, int c, double t, const double *x) {
     const edl_component_desc *d = s->inst[c].d;
@@ -101,22 +99,82 @@ edl_status edl__component_outputs(edl_sim *s, int c, double t, const double *x) 
     return component_outputs(s, c, t, x);
 }
 
-static int run_group(edl_sim *s, const eval_group *gr, double t, const double *x) {
-    int worst = 0;
-    for (int pass = 0; pass < gr->passes; pass++)
+size_t edl__written_count(const edl_sim *s, int c) {
+    return s->inst[c].d->noutputs + (size_t)s->inst[c].d->nports * (EDL_SLOT / sizeof(double));
+}
+
+int edl__written_values(const edl_sim *s, int c, double *snap, int compare) {
+    const edl_component_desc *d = s->inst[c].d;
+    const size_t nd = EDL_SLOT / sizeof(double);
+    int differ = 0;
+    if (compare) differ = memcmp(snap, s->y[c], d->noutputs * sizeof(double)) != 0;
+    else memcpy(snap, s->y[c], d->noutputs * sizeof(double));
+    snap += d->noutputs;
+    for (uint32_t p = 0; p < d->nports; p++, snap += nd) {
+        const void *ptr = d->ports[p].role == EDL_ROLE_NODE ? s->ports[c][p].state : s->ports[c][p].flow;
+        if (compare) differ |= memcmp(snap, ptr, nd * sizeof(double)) != 0;
+        else memcpy(snap, ptr, nd * sizeof(double));
+    }
+    return differ;
+}
+
+/* A cyclic group (a feedthrough cycle): passes over its members, each
+ * member evaluated again only when another member (itself too, for a
+ * self-loop) changed what it wrote since the member's last evaluation, at
+ * most gr->passes passes.  outputs() is a function of what it reads, so a
+ * member skipped would write again what it wrote: the values are those of
+ * gr->passes full passes, bit for bit, for fewer evaluations (we2011's
+ * exhaust manifold and cylinder: two each instead of three).  A member's
+ * DISCARD counts only from its last evaluation (earlier ones may have seen
+ * inputs not settled yet). */
+static int run_cycle(edl_sim *s, const eval_group *gr, double t, const double *x) {
+    eval_cycle *cy = gr->cy;
+    long tick = 0;
+    for (int pass = 0; pass < gr->passes; pass++) {
+        int any = 0;
         for (int q = 0; q < gr->len; q++) {
+            int need = pass == 0;
+            for (int r = 0; r < gr->len && !need; r++)
+                need = (r != q || cy->self[q]) && cy->change_at[r] > cy->eval_at[q];
+            if (!need) continue;
+            any = 1;
             int c = s->order[gr->start + q];
             edl_status st = component_outputs(s, c, t, x);
-            /* in a cyclic group only the last pass counts: earlier
-             * passes may see inputs that are not settled yet */
-            if (pass + 1 < gr->passes && st == EDL_DISCARD) continue;
-            if (st >= EDL_DISCARD) {
+            if (st > EDL_DISCARD) {
                 record_fail(s, c, -1, t, st);
-                if (st > EDL_DISCARD) return -1;
-                worst = 1;
+                return -1;
+            }
+            cy->status[q] = st;
+            cy->eval_at[q] = tick;
+            /* the first pass changes every member (from another (t, x)) */
+            double *snap = cy->snap + cy->off[q];
+            if (pass == 0 || edl__written_values(s, c, snap, 1)) {
+                edl__written_values(s, c, snap, 0);
+                cy->change_at[q] = ++tick;
             }
         }
+        if (!any) break;
+    }
+    int worst = 0;
+    for (int q = 0; q < gr->len; q++)
+        if (cy->status[q] == EDL_DISCARD) {
+            record_fail(s, s->order[gr->start + q], -1, t, EDL_DISCARD);
+            worst = 1;
+        }
     return worst;
+}
+
+/* The outputs of one evaluation group: 0, 1 after a DISCARD (recorded),
+ * -1 on an error. */
+static int run_group(edl_sim *s, const eval_group *gr, double t, const double *x) {
+    if (gr->cy) return run_cycle(s, gr, t, x);
+    int c = s->order[gr->start];
+    edl_status st = component_outputs(s, c, t, x);
+    if (st >= EDL_DISCARD) {
+        record_fail(s, c, -1, t, st);
+        return st > EDL_DISCARD ? -1 : 1;
+    }
+    return 0;
 }
 
 /* The derivatives of component c, its inputs gathered again (a component

@@ -11,8 +11,21 @@
 
 #define EDL_SLOT 256 /* bytes of one port buffer, >= sizeof(edl_gas_state) */
 
+/* A cyclic group's workspace (sim_eval.c, run_cycle), per member q:
+ * whether it reads its own values (a self-loop), the stamps of its last
+ * evaluation and of its last change, the status of its last evaluation,
+ * and from snap + off[q] the values it wrote then (edl__written_values). */
 typedef struct {
-    int start, len, passes; /* a run of order[] evaluated `passes` times */
+    unsigned char *self;
+    long *eval_at, *change_at;
+    int *status;
+    size_t *off;          /* len + 1 offsets into snap */
+    double *snap;
+} eval_cycle;
+
+typedef struct {
+    int start, len, passes; /* a run of order[] evaluated at most `passes` times */
+    eval_cycle *cy;         /* cyclic groups (passes > 1) only, else NULL */
 } eval_group;
 
 typedef struct {
@@ -124,6 +137,12 @@ int edl__rhs(edl_sim *s, double t, const double *x, double *xdot);
 int edl__outputs(edl_sim *s, double t, const double *x);
 /* Component c's outputs() at (t, x), its inputs gathered first; unrecorded. */
 edl_status edl__component_outputs(edl_sim *s, int c, double t, const double *x);
+/* The values component c writes in outputs() (its outputs, the state slot
+ * of each NODE port, the flow slot of each FLOW port): copied into snap
+ * (compare 0, returns 0) or compared with it bit for bit (compare 1: 1 when
+ * any differs); edl__written_count doubles. */
+int edl__written_values(const edl_sim *s, int c, double *snap, int compare);
+size_t edl__written_count(const edl_sim *s, int c);
 /* Coloured FD Jacobian into the CSC value array vals (pattern order);
  * f0 = f(t, x) given. */
 /* Default FD increment of the time integration (why: sim_eval.c, increment()). */

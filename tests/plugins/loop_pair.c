@@ -6,7 +6,10 @@
  *                      read `meas`;
  *   test.gain:         y = g u;
  *   test.liar:         y = u, but declares that y reads no input (a wrong
- *                      declaration the host must catch: it orders by it).
+ *                      declaration the host must catch: it orders by it);
+ *   test.split:        c = v, y = u, declaring nothing (so each output reads
+ *                      both inputs): wired as plant.u = c, u = plant.y it
+ *                      makes a component cycle that one more pass settles.
  * They count their outputs() calls in an exported global, so that a test can
  * see how often the host evaluates them per right-hand side. */
 #include "edl/plugin.h"
@@ -68,6 +71,15 @@ static edl_status liar_out(void *self, const edl_eval *ev) {
 static const edl_dependency liar_deps[] = {{EDL_RESULT_OUTPUT, 0, 0, 0, 0}};
 EDL_DECLARE_DEPENDENCIES(liar_extension, liar_deps)
 
+static edl_status split_out(void *self, const edl_eval *ev) {
+    loop_pair_output_calls++;
+    ev->y[0] = ev->u[0];
+    ev->y[1] = ev->u[1];
+    return EDL_OK;
+}
+static const edl_signal_desc split_inputs[] = {{"v", "-", "copied to c", 0.0}, {"u", "-", "copied to y", 0.0}};
+static const edl_signal_desc split_outputs[] = {{"c", "-", "v", 0}, {"y", "-", "u", 0}};
+
 static const edl_component_desc ctl_desc = {
     sizeof(edl_component_desc), "test.integral_ctl", "1.0", "integral controller, loop closed in derivatives()",
     EDL_FEEDTHROUGH, sizeof(ctl_self), 0, NULL, 2, ctl_params, 1, ctl_states, 2, ctl_inputs, 1, ctl_outputs,
@@ -80,5 +92,9 @@ static const edl_component_desc liar_desc = {
     sizeof(edl_component_desc), "test.liar", "1.0", "y = u, declared as reading no input", EDL_FEEDTHROUGH, sizeof(int),
     0, NULL, 0, NULL, 0, NULL, 1, gain_inputs, 1, gain_outputs, liar_setup, NULL, liar_out, NULL, NULL, NULL,
     liar_extension};
-static const edl_component_desc *all[] = {&ctl_desc, &gain_desc, &liar_desc};
+static const edl_component_desc split_desc = {
+    sizeof(edl_component_desc), "test.split", "1.0", "c = v, y = u, dependencies undeclared", EDL_FEEDTHROUGH,
+    sizeof(int), 0, NULL, 0, NULL, 0, NULL, 2, split_inputs, 2, split_outputs, liar_setup, NULL, split_out, NULL,
+    NULL, NULL, NULL};
+static const edl_component_desc *all[] = {&ctl_desc, &gain_desc, &liar_desc, &split_desc};
 EDL_DECLARE_PLUGIN("loop_pair", all);
