@@ -4,7 +4,12 @@ SHELL := /bin/bash
 .DEFAULT_GOAL := all
 
 CC      ?= cc
-CFLAGS  ?= -O2 -g
+# -O3: the loop vectoriser (media's mixture sums, the vector kernels, the
+# solve loops) with the rounding of -O2: ISO C mode (-std=c99) contracts no
+# a*b+c into an FMA and no -march is given, so every operation rounds as
+# written; the WHTC's and we2011's outputs are byte-identical to -O2's,
+# and the truck's instructions fell 12 % (docs/performance.md, session 7)
+CFLAGS  ?= -O3 -g
 CFLAGS  += -std=c99 -D_POSIX_C_SOURCE=200809L -Wall -Wextra -Wno-unused-parameter -fPIC \
            -Ilibedl/include -I/usr/include/suitesparse
 LDLIBS_CORE := -lsundials_cvode -lsundials_kinsol -lsundials_sunlinsolklu \
@@ -64,10 +69,6 @@ build: $(LIBEDL) $(PLUGINS) $(CLIS) $(PY_TOOLS) $(TEST_PLUGINS) $(BUILD)/python.
 $(BUILD)/obj/libedl/%.o: libedl/src/%.c $(CORE_HDR) | deps-apt
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS) -fvisibility=default -c $< -o $@
-
-# the vector kernels (nvector_ops.c) vectorised: -O3's loop vectoriser with
-# runtime alias checks; ISO C mode keeps each element's rounding (no FMA)
-$(BUILD)/obj/libedl/nvector_ops.o: CFLAGS += -O3
 
 $(LIBEDL): $(CORE_OBJ)
 	@mkdir -p $(@D)
