@@ -194,11 +194,18 @@ static int run_derivatives(edl_sim *s, int c, double t, const double *x, double 
         if (st > EDL_DISCARD) return -1;
         worst = 1;
     }
-    for (int j = 0; j < s->nx[c]; j++)
-        if (!isfinite(xdot[s->xoff[c] + j])) {
-            record_fail(s, c, j, t, EDL_ERROR);
-            worst = 1;
-        }
+    /* x * 0 is 0 for a finite x, NaN for an infinite or NaN one: one test
+     * for the component's derivatives, the state found only on a failure */
+    const double *xd = xdot + s->xoff[c];
+    const int nx = s->nx[c];
+    double probe = 0.0;
+    for (int j = 0; j < nx; j++) probe += xd[j] * 0.0;
+    if (probe != 0.0)
+        for (int j = 0; j < nx; j++)
+            if (!isfinite(xd[j])) {
+                record_fail(s, c, j, t, EDL_ERROR);
+                worst = 1;
+            }
     return worst;
 }
 
