@@ -31,10 +31,7 @@ static double host_gas_T_from_h(void *ctx, double h, const double *X, double T_g
 }
 
 static double host_gas_T_from_u(void *ctx, double u, const double *X, double T_guess, edl_gas_props *props) {
-    const edl_medium *m = ((edl_hostctx *)ctx)->medium;
-    double T = edl_medium_T_from_u(m, u, X, T_guess);
-    if (props) edl_medium_props(m, T, X, props);
-    return T;
+    return edl__medium_T_from_u_props(((edl_hostctx *)ctx)->medium, u, X, T_guess, props);
 }
 
 static double host_gas_T_isentropic(void *ctx, double T_1, double pi, const double *X, edl_gas_props *props) {

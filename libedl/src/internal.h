@@ -7,6 +7,14 @@
 #include "edl/media.h"
 #include "edl/table.h"
 
+/* edl_medium_T_from_u with h, cp and R at that T into *props (may be NULL):
+ * NASA7 from the mixture polynomial the Newton iterates were on (the piece
+ * between T_mid values that holds T), which edl_medium_props evaluates
+ * species by species (the same to rounding); LINEAR_CP as edl_medium_props.
+ * The host's gas_T_from_u. */
+double edl__medium_T_from_u_props(const edl_medium *m, double u, const double *X, double T_guess,
+                                  edl_gas_props *props);
+
 /* What the host knows of the caller of a host-table function: one per
  * component instance, passed to setup() as host_ctx. */
 typedef struct {

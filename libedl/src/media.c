@@ -562,11 +562,15 @@ double edl_medium_s(const edl_medium *m, double T, double p, const double *X) {
     return s0 - R * log(p / EDL_P0) - R * mix;
 }
 
+static void lin_or_nasa_mix(const edl_medium *m, const double *Y, double T, double *h, double *cp) {
+    if (m->kind == EDL_MEDIUM_LINEAR_CP) lin_mix(m, Y, T, h, cp, NULL);
+    else nasa_mix(m, Y, T, h, cp);
+}
+
 void edl_medium_props(const edl_medium *m, double T, const double *X, edl_gas_props *out) {
     double Y[EDL_NMAIN];
     main_fractions(X, Y);
-    if (m->kind == EDL_MEDIUM_LINEAR_CP) lin_mix(m, Y, T, &out->h, &out->cp, NULL);
-    else nasa_mix(m, Y, T, &out->h, &out->cp);
+    lin_or_nasa_mix(m, Y, T, &out->h, &out->cp);
     out->R = mix_R(m, Y);
 }
 
@@ -630,9 +634,10 @@ static void nasa_mix_coef(const edl_medium *m, const double *Y, double T_top, do
     }
 }
 
-/* T with h(T) - Rs T = e (Rs = 0: T from h; Rs = R: T from u = h - R T). */
-static double nasa_T_from_e(const edl_medium *m, double e, const double *Y, double T, double Rs) {
-    double lo = 0.0, hi = HUGE_VAL, c[7]; /* bracket: e(lo) < e <= e(hi) */
+/* T with h(T) - Rs T = e (Rs = 0: T from h; Rs = R: T from u = h - R T);
+ * c: the mixture polynomial the iterates stayed on. */
+static double nasa_T_from_e(const edl_medium *m, double e, const double *Y, double T, double Rs, double c[7]) {
+    double lo = 0.0, hi = HUGE_VAL; /* bracket: e(lo) < e <= e(hi) */
     int hi_known = 0, j, it;
     for (j = 0; j < m->ntmid; j++) {
         double hm = 0.0; /* nasa_mix's h at tmid[j], the same operations on stored h_i/R_i */
@@ -670,20 +675,35 @@ static double nasa_T_from_e(const edl_medium *m, double e, const double *Y, doub
 }
 
 double edl_medium_T_from_h(const edl_medium *m, double h, const double *X, double T_guess) {
-    double Y[EDL_NMAIN];
+    double Y[EDL_NMAIN], c[7];
     main_fractions(X, Y);
     if (!(h == h) || !(Y[0] == Y[0])) return NAN; /* NaN h, or no main species */
     if (m->kind == EDL_MEDIUM_LINEAR_CP) return lin_T_from_e(m, h, Y, 0.0);
-    return nasa_T_from_e(m, h, Y, T_guess > 0 ? T_guess : 600.0, 0.0);
+    return nasa_T_from_e(m, h, Y, T_guess > 0 ? T_guess : 600.0, 0.0, c);
+}
+
+double edl__medium_T_from_u_props(const edl_medium *m, double u, const double *X, double T_guess,
+                                  edl_gas_props *props) {
+    double Y[EDL_NMAIN], c[7], T;
+    main_fractions(X, Y);
+    double R = mix_R(m, Y);
+    if (!(u == u) || !(Y[0] == Y[0])) T = NAN;
+    else if (m->kind == EDL_MEDIUM_LINEAR_CP) T = lin_T_from_e(m, u, Y, R);
+    else T = nasa_T_from_e(m, u, Y, T_guess > 0 ? T_guess : 600.0, R, c);
+    if (props) {
+        if (m->kind == EDL_MEDIUM_LINEAR_CP || !(T == T)) {
+            lin_or_nasa_mix(m, Y, T, &props->h, &props->cp);
+        } else { /* the polynomial T was solved on: h - R T = u there */
+            props->h = nasa_h_R(c, T);
+            props->cp = nasa_cp_R(c, T);
+        }
+        props->R = R;
+    }
+    return T;
 }
 
 double edl_medium_T_from_u(const edl_medium *m, double u, const double *X, double T_guess) {
-    double Y[EDL_NMAIN];
-    main_fractions(X, Y);
-    if (!(u == u) || !(Y[0] == Y[0])) return NAN;
-    double R = mix_R(m, Y);
-    if (m->kind == EDL_MEDIUM_LINEAR_CP) return lin_T_from_e(m, u, Y, R);
-    return nasa_T_from_e(m, u, Y, T_guess > 0 ? T_guess : 600.0, R);
+    return edl__medium_T_from_u_props(m, u, X, T_guess, NULL);
 }
 
 /*

@@ -8,6 +8,10 @@
 
 #include "edl/media.h"
 
+/* libedl internal (internal.h): the host's gas_T_from_u */
+double edl__medium_T_from_u_props(const edl_medium *m, double u, const double *X, double T_guess,
+                                  edl_gas_props *props);
+
 #define NASA7_PATH TEST_DATA("thermo/nasa7.csv")
 #define REF_PATH TEST_DATA("thermo/reference_points.csv")
 
@@ -277,6 +281,29 @@ static void test_T_from_u(const edl_medium *m, const double *X, const char *what
     printf("info: %s T_from_u round trip 150..3500 K: max rel error %.2e\n", what, emax);
 }
 
+/* The host's T(u) with the properties there (a volume's hot path): the same
+ * T as edl_medium_T_from_u, and h, cp, R those of edl_medium_props at it
+ * (NASA7: from the mixture polynomial T was solved on, so h - R T = u). */
+static void test_T_from_u_props(const edl_medium *m, const double *X, const char *what) {
+    double T, eh = 0, ecp = 0, R = edl_medium_R(m, X);
+    for (T = 150; T <= 3500; T += 0.7) {
+        double u = edl_medium_h(m, T, X) - R * T;
+        edl_gas_props g, ref;
+        double T1 = edl__medium_T_from_u_props(m, u, X, 0.0, &g);
+        edl_medium_props(m, T1, X, &ref);
+        /* h near 0 at the 298.15 K reference: relative to cp T */
+        double dh = fabs(g.h - ref.h) / (ref.cp * T1), dcp = rel_err(g.cp, ref.cp, 0);
+        CHECK(T1 == edl_medium_T_from_u(m, u, X, 0.0) && dh <= 1e-14 && dcp <= 1e-14 && g.R == ref.R,
+              "%s: props at T(u(%g)): h off by %.2e cp T, cp by %.2e", what, T, dh, dcp);
+        CHECK(fabs(g.h - g.R * T1 - u) <= 1e-13 * ref.cp * T1, "%s: h - R T = u at T(u(%g))", what, T);
+        eh = maxd(eh, dh);
+        ecp = maxd(ecp, dcp);
+    }
+    edl_gas_props g;
+    CHECK(isnan(edl__medium_T_from_u_props(m, NAN, X, 0.0, &g)) && isnan(g.h), "%s: props at T_from_u(NaN) are NaN", what);
+    printf("info: %s T_from_u props 150..3500 K: max h error %.2e cp T, cp %.2e\n", what, eh, ecp);
+}
+
 /* The two NASA sets of N2 do not join exactly at T_mid = 1000 K (h jumps by
  * -0.19 J/kg), so h(T) is not monotonic within ~1.6e-4 K above 1000 K; the
  * inversion must return T_mid for h(T_mid) (low set, Cantera's rule) and be
@@ -461,6 +488,9 @@ int main(void) {
     test_T_from_u(nasa, Xexh, "NASA7 exhaust");
     test_T_from_u(lin, Xair, "LINEAR_CP air");
     test_T_from_u(lin, Xexh, "LINEAR_CP exhaust");
+    test_T_from_u_props(nasa, Xair, "NASA7 air");
+    test_T_from_u_props(nasa, Xexh, "NASA7 exhaust");
+    test_T_from_u_props(lin, Xexh, "LINEAR_CP exhaust");
     test_T_isentropic(nasa, Xair, "NASA7 air");
     test_T_isentropic(nasa, Xexh, "NASA7 exhaust");
     test_T_isentropic(lin, Xair, "LINEAR_CP air");
