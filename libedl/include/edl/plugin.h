@@ -174,8 +174,9 @@ typedef struct {
  * inputs (a restriction; a node whose temperature is an input); without it,
  * on the states only (a volume, an inertia).  The host evaluates outputs()
  * in dependency order; a cycle of feedthrough components is evaluated in
- * repeated passes, accepted at assembly only if a further pass changes
- * nothing (no true algebraic loop). */
+ * repeated passes (a member again only when another member changed what it
+ * wrote since its last call), accepted at assembly only if a further pass
+ * changes nothing (no true algebraic loop). */
 #define EDL_FEEDTHROUGH 1u
 
 typedef struct edl_component_desc edl_component_desc;
