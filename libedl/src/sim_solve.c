@@ -192,14 +192,17 @@ static int fp_copy(SUNMatrix A, SUNMatrix B) {
     memcpy(SM_DATA_S(B), SM_DATA_S(A), (size_t)fp_nnz(A) * sizeof(double));
     return 0;
 }
+/* A = c A + I: the products in one pass (vectorised), then each column's
+ * diagonal entry, found in its ascending rows, plus one */
 static int fp_scaleaddi(sunrealtype c, SUNMatrix A) {
-    const sunindextype *cp = SM_INDEXPTRS_S(A), *ri = SM_INDEXVALS_S(A);
+    const sunindextype *cp = SM_INDEXPTRS_S(A), *ri = SM_INDEXVALS_S(A), n = SM_COLUMNS_S(A), nnz = cp[n];
     double *v = SM_DATA_S(A);
-    for (sunindextype j = 0; j < SM_COLUMNS_S(A); j++)
-        for (sunindextype k = cp[j]; k < cp[j + 1]; k++) {
-            v[k] *= c;
-            if (ri[k] == j) v[k] += 1.0;
-        }
+    for (sunindextype k = 0; k < nnz; k++) v[k] *= c;
+    for (sunindextype j = 0; j < n; j++) {
+        sunindextype k = cp[j], end = cp[j + 1];
+        while (k < end && ri[k] < j) k++;
+        if (k < end && ri[k] == j) v[k] += 1.0;
+    }
     return 0;
 }
 static SUNMatrix fp_clone(SUNMatrix A);
