@@ -354,8 +354,9 @@ static void build_colors(edl_sim *s) {
 /* The FD plan: per colour, the evaluation groups that must run again when
  * the colour's columns are perturbed (a component with a value computed from
  * a perturbed state, sout, or that had one for the previous colour, whose
- * perturbed values are still in the buffers) and the state-holding
- * components whose derivatives the colour reaches (dep).  Everything else
+ * perturbed values are still in the buffers), the nodes a flow of those
+ * groups enters, and the state-holding components whose derivatives the
+ * colour reaches (dep).  Everything else
  * keeps its base-point values in the buffers, bit for bit what a full
  * evaluation would compute again (outputs are pure in t, x, inputs).
  * Stored after the colour offsets in color_start (the layout is read by
@@ -363,22 +364,25 @@ static void build_colors(edl_sim *s) {
  *   [0, nk]           colour c's columns: color_cols[cs[c] .. cs[c+1])
  *   [nk, 2 nk]        group offsets go[c] into L
  *   [2 nk, 3 nk]      derivative offsets do[c] into L
- *   [3 nk, ...)       L: group indices, then component indices
+ *   [3 nk, 4 nk]      node offsets no[c] into L
+ *   [4 nk, ...)       L: group indices, component indices, node indices
  * with nk = ncolors + 1. */
 static int build_fd_plan(edl_sim *s, const uint64_t *sout, const uint64_t *dep) {
     int nc = s->nc, w = (s->n + 63) / 64, ncol = s->ncolors, nk = ncol + 1;
-    size_t cap = 3 * (size_t)nk + (size_t)ncol * (s->ngroups + s->nwith_states) + 1;
+    size_t cap = 4 * (size_t)nk + (size_t)ncol * (s->ngroups + s->nwith_states + s->nnodes) + 1;
     int *cs = malloc(cap * sizeof(int)), *gl = malloc(((size_t)ncol * s->ngroups + 1) * sizeof(int)),
-        *dl = malloc(((size_t)ncol * s->nwith_states + 1) * sizeof(int));
+        *dl = malloc(((size_t)ncol * s->nwith_states + 1) * sizeof(int)),
+        *nl = malloc(((size_t)ncol * s->nnodes + 1) * sizeof(int));
     uint64_t *A = calloc((size_t)w + 1, sizeof(uint64_t));
-    unsigned char *out = calloc((size_t)nc + 1, 1), *prev = calloc((size_t)nc + 1, 1);
-    if (!cs || !gl || !dl || !A || !out || !prev) {
-        free(cs); free(gl); free(dl); free(A); free(out); free(prev);
+    unsigned char *out = calloc((size_t)nc + 1, 1), *prev = calloc((size_t)nc + 1, 1),
+                  *run = calloc((size_t)nc + 1, 1);
+    if (!cs || !gl || !dl || !nl || !A || !out || !prev || !run) {
+        free(cs); free(gl); free(dl); free(nl); free(A); free(out); free(prev); free(run);
         return -1;
     }
     memcpy(cs, s->color_start, (size_t)nk * sizeof(int));
-    int *go = cs + nk, *dof = cs + 2 * nk, ng = 0, nd = 0;
-    go[0] = dof[0] = 0;
+    int *go = cs + nk, *dof = cs + 2 * nk, *no = cs + 3 * nk, ng = 0, nd = 0, nn = 0;
+    go[0] = dof[0] = no[0] = 0;
     for (int c = 0; c < ncol; c++) {
         memset(A, 0, (size_t)w * sizeof(uint64_t));
         for (int q = s->color_start[c]; q < s->color_start[c + 1]; q++) bs_set(A, s->color_cols[q]);
@@ -388,15 +392,26 @@ static int build_fd_plan(edl_sim *s, const uint64_t *sout, const uint64_t *dep) 
             for (int k = 0; k < w && !hit; k++) hit = (so[k] & A[k]) != 0;
             out[i] = (unsigned char)hit;
         }
+        memset(run, 0, (size_t)nc);
         for (int g = 0; g < s->ngroups; g++) {
             int need = 0;
             for (int q = 0; q < s->groups[g].len && !need; q++) {
                 int i = s->order[s->groups[g].start + q];
                 need = out[i] || prev[i];
             }
-            if (need) gl[ng++] = g;
+            if (!need) continue;
+            gl[ng++] = g;
+            for (int q = 0; q < s->groups[g].len; q++) run[s->order[s->groups[g].start + q]] = 1;
         }
         go[c + 1] = ng;
+        /* the nodes with a flow from a component the colour evaluates (the
+         * others' sums are those of the flows as they are) */
+        for (int k = 0; k < s->nnodes; k++) {
+            int need = 0;
+            for (int j = 0; j < s->nodes[k].nflow && !need; j++) need = run[s->nodes[k].flow_comp[j]];
+            if (need) nl[nn++] = k;
+        }
+        no[c + 1] = nn;
         for (int q = 0; q < s->nwith_states; q++) {
             int i = s->with_states[q];
             const uint64_t *d = dep + (size_t)i * w;
@@ -407,13 +422,15 @@ static int build_fd_plan(edl_sim *s, const uint64_t *sout, const uint64_t *dep) 
         dof[c + 1] = nd;
         memcpy(prev, out, (size_t)nc);
     }
-    int *L = cs + 3 * nk;
+    int *L = cs + 4 * nk;
     memcpy(L, gl, (size_t)ng * sizeof(int));
-    for (int c = 0; c <= ncol; c++) dof[c] += ng; /* derivative lists follow the group lists */
+    for (int c = 0; c <= ncol; c++) dof[c] += ng; /* derivative lists follow the group lists, */
     memcpy(L + ng, dl, (size_t)nd * sizeof(int));
+    for (int c = 0; c <= ncol; c++) no[c] += ng + nd; /* node lists the derivative lists */
+    memcpy(L + ng + nd, nl, (size_t)nn * sizeof(int));
     free(s->color_start);
     s->color_start = cs;
-    free(gl); free(dl); free(A); free(out); free(prev);
+    free(gl); free(dl); free(nl); free(A); free(out); free(prev); free(run);
     return 0;
 }
 
@@ -517,11 +534,14 @@ static int wire(edl_sim *s, edges *reads) {
         own->connected = 1;
         sn->nflow = nd->n - 1;
         sn->flows = calloc(nd->n, sizeof(unsigned char *));
+        sn->flow_comp = calloc(nd->n, sizeof(int));
+        if (!sn->flows || !sn->flow_comp) return -1;
         for (int j = 1; j < nd->n; j++) {
             edl_port_io *pio = &s->ports[nd->ends[j].comp][nd->ends[j].index];
             pio->state = sn->state;
             pio->connected = 1;
             sn->flows[j - 1] = pio->flow;
+            sn->flow_comp[j - 1] = nd->ends[j].comp;
             if (outputs_read(s, nd->ends[j].comp, 1, (uint32_t)nd->ends[j].index)) edge_add(reads, sn->comp, nd->ends[j].comp);
         }
     }
@@ -675,7 +695,10 @@ void edl_sim_free(edl_sim *s) {
         if (s->y) free(s->y[i]);
         if (s->usrc) free(s->usrc[i]);
     }
-    for (int i = 0; i < s->nnodes; i++) free(s->nodes[i].flows);
+    for (int i = 0; i < s->nnodes; i++) {
+        free(s->nodes[i].flows);
+        free(s->nodes[i].flow_comp);
+    }
     if (s->groups) for (int g = 0; g < s->ngroups; g++) free_cycle(s->groups[g].cy);
     if (s->state_names) for (int i = 0; i < s->n; i++) free(s->state_names[i]);
     free(s->state_names); free(s->inst); free(s->xoff); free(s->nx);

@@ -236,14 +236,14 @@ int edl__rhs(edl_sim *s, double t, const double *x, double *xdot) {
 
 /* The RHS at a point that differs from the last full evaluation (same t,
  * inputs already applied) only in the columns of colour col, with the
- * previous colour's perturbed values still in the buffers: only the groups
- * and derivatives of the colour's FD plan (sim_build.c, build_fd_plan; kept
+ * previous colour's perturbed values still in the buffers: only the groups,
+ * node sums and derivatives of the colour's FD plan (sim_build.c, build_fd_plan; kept
  * after the colour offsets in color_start) run.  Rows of xdot outside the
  * plan's derivatives are left as they were: no column of the colour reaches
  * them. */
 static int rhs_colour(edl_sim *s, double t, const double *x, double *xdot, int col) {
     const int nk = s->ncolors + 1, *go = s->color_start + nk, *dof = s->color_start + 2 * nk,
-              *L = s->color_start + 3 * nk;
+              *no = s->color_start + 3 * nk, *L = s->color_start + 4 * nk;
     s->st.rhs_evals++;
     int worst = 0;
     for (int q0 = go[col]; q0 < go[col + 1]; q0++) {
@@ -251,7 +251,7 @@ static int rhs_colour(edl_sim *s, double t, const double *x, double *xdot, int c
         if (w < 0) return -1;
         worst |= w;
     }
-    for (int k = 0; k < s->nnodes; k++) sum_node(&s->nodes[k]);
+    for (int q = no[col]; q < no[col + 1]; q++) sum_node(&s->nodes[L[q]]);
     for (int q = dof[col]; q < dof[col + 1]; q++) {
         int w = run_derivatives(s, L[q], t, x, xdot);
         if (w < 0) return -1;

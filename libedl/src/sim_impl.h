@@ -35,6 +35,7 @@ typedef struct {
     unsigned char *sum;       /* net flow into the node (= -sum of FLOW ports) */
     int nflow;
     unsigned char **flows;    /* the FLOW ports' own flow buffers */
+    int *flow_comp;           /* the component of each */
 } sim_node;
 
 /* dense_solve.c: LAPACK's workspace for n states and the solve's vector */
