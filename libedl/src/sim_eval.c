@@ -103,18 +103,22 @@ size_t edl__written_count(const edl_sim *s, int c) {
     return s->inst[c].d->noutputs + (size_t)s->inst[c].d->nports * (EDL_SLOT / sizeof(double));
 }
 
+/* One run of n written doubles into snap: 1 when compared and it differed
+ * (then stored), 0 else. */
+static int written_run(double *snap, const void *src, size_t n, int compare) {
+    if (compare && !memcmp(snap, src, n * sizeof(double))) return 0;
+    memcpy(snap, src, n * sizeof(double));
+    return compare;
+}
+
 int edl__written_values(const edl_sim *s, int c, double *snap, int compare) {
     const edl_component_desc *d = s->inst[c].d;
     const size_t nd = EDL_SLOT / sizeof(double);
-    int differ = 0;
-    if (compare) differ = memcmp(snap, s->y[c], d->noutputs * sizeof(double)) != 0;
-    else memcpy(snap, s->y[c], d->noutputs * sizeof(double));
+    int differ = written_run(snap, s->y[c], d->noutputs, compare);
     snap += d->noutputs;
-    for (uint32_t p = 0; p < d->nports; p++, snap += nd) {
-        const void *ptr = d->ports[p].role == EDL_ROLE_NODE ? s->ports[c][p].state : s->ports[c][p].flow;
-        if (compare) differ |= memcmp(snap, ptr, nd * sizeof(double)) != 0;
-        else memcpy(snap, ptr, nd * sizeof(double));
-    }
+    for (uint32_t p = 0; p < d->nports; p++, snap += nd)
+        differ |= written_run(snap, d->ports[p].role == EDL_ROLE_NODE ? s->ports[c][p].state : s->ports[c][p].flow,
+                              nd, compare);
     return differ;
 }
 
@@ -147,11 +151,7 @@ static int run_cycle(edl_sim *s, const eval_group *gr, double t, const double *x
             cy->status[q] = st;
             cy->eval_at[q] = tick;
             /* the first pass changes every member (from another (t, x)) */
-            double *snap = cy->snap + cy->off[q];
-            if (pass == 0 || edl__written_values(s, c, snap, 1)) {
-                edl__written_values(s, c, snap, 0);
-                cy->change_at[q] = ++tick;
-            }
+            if (edl__written_values(s, c, cy->snap + cy->off[q], pass > 0) || pass == 0) cy->change_at[q] = ++tick;
         }
         if (!any) break;
     }

@@ -139,9 +139,10 @@ int edl__outputs(edl_sim *s, double t, const double *x);
 /* Component c's outputs() at (t, x), its inputs gathered first; unrecorded. */
 edl_status edl__component_outputs(edl_sim *s, int c, double t, const double *x);
 /* The values component c writes in outputs() (its outputs, the state slot
- * of each NODE port, the flow slot of each FLOW port): copied into snap
- * (compare 0, returns 0) or compared with it bit for bit (compare 1: 1 when
- * any differs); edl__written_count doubles. */
+ * of each NODE port, the flow slot of each FLOW port) into snap,
+ * edl__written_count doubles: stored (compare 0, returns 0), or compared
+ * bit for bit with what snap holds and stored (compare 1: 1 when any
+ * differed). */
 int edl__written_values(const edl_sim *s, int c, double *snap, int compare);
 size_t edl__written_count(const edl_sim *s, int c);
 /* Coloured FD Jacobian into the CSC value array vals (pattern order);

@@ -150,7 +150,7 @@ static edl_status outputs(void *self, const edl_eval *ev) {
     double PI_e = p_em / p_im, x_cv = P[P_X_CV], c_va = P[P_C_VA], c_pa = P[P_C_PA];
     double rc_g = c->rc_g;
     double PI_x = pow(PI_e, 1.0 / ga), PI_T = PI_e / PI_x; /* PI_e^(1 - 1/ga) */
-    const double inv_ga = -1.0 / ga;
+    const double neg_inv_ga = -1.0 / ga;
     double x_r = P[P_X_R_INIT], T_1 = P[P_T_1_INIT], T_e = 0.0;
     int converged = 0;
     for (int k = 0; k < FP_MAXIT && !converged; k++) {
@@ -160,7 +160,7 @@ static edl_status outputs(void *self, const edl_eval *ev) {
         /* x_p^(-1/ga) as exp(-ln(x_p)/ga): glibc's exp and log take 14 ns
          * where its pow takes 20-25 (it carries the log in extended
          * precision); 2 ulp instead of 1.  x_p^(1/ga - 1) = 1 / (xp_g x_p) */
-        double xp_g = exp(log(x_p) * inv_ga);
+        double xp_g = exp(log(x_p) * neg_inv_ga);
         x_r = we_clamp(PI_x * xp_g / (r_c * x_v), 0.0, 1.0);
         T_e = we_min(1500.0, P[P_ETA_SC] * PI_T / rc_g / (xp_g * x_p) *
                                  (q_in * ((1.0 - x_cv) / c_pa + x_cv / c_va) + T_1 * rc_g));
