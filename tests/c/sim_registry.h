@@ -1,12 +1,14 @@
 /* tests/c/sim_registry.h — the simulator tests' set-up: a log that prints
  * warnings and errors to stderr (edl_log_stderr with no verbosity) and a
  * registry of the plugins built in build/plugins, and of the test plugins
- * in build/test-plugins if asked, and the counters test plugins export.
+ * in build/test-plugins if asked, a simulation with the default options,
+ * and the counters test plugins export.
  * Include after check.h. */
 #ifndef EDL_TEST_SIM_REGISTRY_H
 #define EDL_TEST_SIM_REGISTRY_H
 #include <dlfcn.h>
 #include "edl/registry.h"
+#include "edl/sim.h"
 
 #define SIM_TEST_LOG {edl_log_stderr, NULL, 0}
 
@@ -15,6 +17,13 @@ static inline edl_registry *sim_test_registry(edl_log *log, int test_plugins) {
     edl_registry_load_dir(reg, "build/plugins");
     if (test_plugins) edl_registry_load_dir(reg, "build/test-plugins");
     return reg;
+}
+
+/* A simulation of m with the default options (NULL: refused, logged). */
+static inline edl_sim *sim_test_create(const edl_model *m, edl_log *log) {
+    edl_sim_options o;
+    edl_sim_options_default(&o);
+    return edl_sim_create(m, &o, log);
 }
 
 /* The counter a test plugin exports (a long named symbol in

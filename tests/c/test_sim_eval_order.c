@@ -65,9 +65,7 @@ int main(void) {
     long *calls = sim_test_counter("loop_pair", "loop_pair_output_calls", &so);
     CHECK(calls != NULL, "the plugin's counter is found");
     if (m && calls) {
-        edl_sim_options o;
-        edl_sim_options_default(&o);
-        edl_sim *s = edl_sim_create(m, &o, &log);
+        edl_sim *s = sim_test_create(m, &log);
         CHECK(s != NULL, "simulation builds");
         if (s) {
             CHECK(edl_sim_set_input(s, "bias", 0.5) == 0, "bias set");
@@ -85,9 +83,7 @@ int main(void) {
     edl_model *mc = edl_model_parse(cycle_text, strlen(cycle_text), "cycle.yaml", ".", reg, &log);
     CHECK(mc != NULL, "the cycle's model parses");
     if (mc && calls) {
-        edl_sim_options o;
-        edl_sim_options_default(&o);
-        edl_sim *s = edl_sim_create(mc, &o, &log);
+        edl_sim *s = sim_test_create(mc, &log);
         CHECK(s != NULL, "the cycle's simulation builds");
         if (s) {
             CHECK(edl_sim_set_input(s, "bias", 0.5) == 0, "bias set");
@@ -111,9 +107,7 @@ int main(void) {
     edl_model *ml = edl_model_parse(liar_text, strlen(liar_text), "liar.yaml", ".", reg, &keep);
     CHECK(ml != NULL, "the liar's model parses");
     if (ml) {
-        edl_sim_options o;
-        edl_sim_options_default(&o);
-        edl_sim *s = edl_sim_create(ml, &o, &keep);
+        edl_sim *s = sim_test_create(ml, &keep);
         CHECK(s == NULL, "a component reading an undeclared input is refused");
         CHECK(strstr(last_error, "'liar'") && strstr(last_error, "org.edl.dependencies/1"), "the error names it: %s",
               last_error);

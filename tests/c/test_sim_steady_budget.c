@@ -26,9 +26,7 @@ int main(void) {
     long *calls = sim_test_counter("rotor", "rotor_derivative_calls", &so);
     CHECK(calls != NULL, "the rotor's counter is found");
     if (m && calls) {
-        edl_sim_options o;
-        edl_sim_options_default(&o);
-        edl_sim *s = edl_sim_create(m, &o, &quiet);
+        edl_sim *s = sim_test_create(m, &quiet);
         *calls = 0;
         CHECK(s && edl_sim_initialize(s, 0.0) == -1, "no steady state: initialisation fails");
         CHECK(errors_seen > 0, "the failure is logged (%d error lines)", errors_seen);
