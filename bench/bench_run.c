@@ -3,7 +3,7 @@
  *
  *   bench_run MODEL --cycle IN.csv [--rtol R] [--atol A] [--error-norm rms|max] [--max-order Q]
  *             [--fixed-step H] [--jac-refresh-steps R] [--jac-async-steps L] [--max-step H] [--dt-out S] [--t-end T] [--init-given]
- *             [--warm-start T] [--reps N] [--pace] [--out OUT.csv] [--json FILE]
+ *             [--warm-start T] [--reps N] [--pace] [--out OUT.csv] [--json FILE] [--steps-out STEPS.csv]
  *
  * Variable step: edl_sim_run with a row callback that copies the outputs into
  * memory allocated before the run (no I/O in the timed part).
@@ -11,6 +11,8 @@
  * CLOCK_MONOTONIC into a preallocated array (percentiles in the JSON);
  * outputs every dt_out between steps, outside the step times.  --pace: each
  * step starts at its real time (a hard real-time loop polling the clock).
+ * --steps-out: every step's times (wall, thread CPU, and their minima over
+ * --reps) in a CSV, to see which steps make the tail.
  *
  * Allocation check: this executable defines malloc/calloc/realloc/free (and
  * the aligned forms) over glibc's __libc_* entries, so every allocation of
@@ -88,7 +90,7 @@ static void usage(void) {
     fprintf(stderr, "usage: bench_run MODEL --cycle IN.csv [--rtol R] [--atol A] [--error-norm rms|max] [--max-order Q]\n"
                     "                 [--fixed-step H] [--jac-refresh-steps R] [--jac-async-steps L] [--max-step H]\n"
                     "                 [--dt-out S] [--t-end T] [--init-given] [--warm-start T] [--reps N] [--pace]\n"
-                    "                 [--out OUT.csv] [--json FILE]\n");
+                    "                 [--out OUT.csv] [--json FILE] [--steps-out STEPS.csv]\n");
 }
 
 /* One fixed-step run from the simulation's current time to t1, step by step
@@ -151,7 +153,7 @@ static edl_sim *new_sim(const edl_model *m, const edl_csv *cyc, const edl_sim_op
 }
 
 int main(int argc, char **argv) {
-    const char *model_path = NULL, *cycle_path = NULL, *out_path = NULL, *json_path = NULL;
+    const char *model_path = NULL, *cycle_path = NULL, *out_path = NULL, *json_path = NULL, *steps_path = NULL;
     double dt_out = 0.1, t_end = 0, warm = 0;
     int reps = 1;
     edl_sim_options o;
@@ -162,6 +164,7 @@ int main(int argc, char **argv) {
         if (!strcmp(a, "--cycle") && has) cycle_path = argv[++i];
         else if (!strcmp(a, "--out") && has) out_path = argv[++i];
         else if (!strcmp(a, "--json") && has) json_path = argv[++i];
+        else if (!strcmp(a, "--steps-out") && has) steps_path = argv[++i];
         else if (!strcmp(a, "--rtol") && has) o.rtol = atof(argv[++i]);
         else if (!strcmp(a, "--atol") && has) o.atol = atof(argv[++i]);
         else if (!strcmp(a, "--fixed-step") && has) o.fixed_step = atof(argv[++i]);
@@ -289,6 +292,15 @@ int main(int argc, char **argv) {
     getrusage(RUSAGE_SELF, &ru);
     long hwm = vm_hwm_kb();
 
+    if (steps_path && nsteps > 0) {
+        FILE *f = fopen(steps_path, "w");
+        if (!f) { perror(steps_path); return 1; }
+        fputs("step,step_us,step_cpu_us,step_us_min,step_cpu_us_min\n", f);
+        for (long q = 0; q < nsteps; q++)
+            fprintf(f, "%ld,%.4f,%.4f,%.4f,%.4f\n", q, 1e6 * step_t[q], 1e6 * step_c[q], 1e6 * (min_t ? min_t : step_t)[q],
+                    1e6 * (min_c ? min_c : step_c)[q]);
+        fclose(f);
+    }
     if (out_path) {
         FILE *f = fopen(out_path, "w");
         if (!f) { perror(out_path); return 1; }
