@@ -38,8 +38,9 @@ typedef struct {
     int *flow_comp;           /* the component of each */
 } sim_node;
 
-/* dense_solve.c: LAPACK's workspace for n states and the solve's vector */
-typedef struct { int n, ld, nwork; int *ipiv; double *work, *y; } edl__dense_ws;
+/* dense_solve.c: LAPACK's workspace for n states (a: the matrix in double
+ * while it is inverted) and the solve's single-precision vector */
+typedef struct { int n, ld, nwork; int *ipiv; double *work, *a; float *y; } edl__dense_ws;
 
 struct edl_sim {
     const edl_model *m;
@@ -116,7 +117,7 @@ struct edl_sim {
     int front_worker;         /* the steps solve with the worker sim's (A, LS), else with s's own */
     long fk;                  /* fixed steps since the matrix was last made on this thread */
     int job_stale;            /* the posted job is older than the matrix made here since: dropped */
-    double *minv, *minv_back; /* dense mode: inverses of the front and back matrix (dense_solve.c); NULL: KLU */
+    float *minv, *minv_back; /* dense mode: inverses of the front and back matrix (dense_solve.c); NULL: KLU */
     edl__dense_ws *dense;     /* dense mode: LAPACK's workspace (also in the worker's simulation) */
     /* failure attribution */
     int fail_comp, fail_state; double fail_t; edl_status fail_status;
@@ -195,7 +196,7 @@ int edl__fixed_step(edl_sim *s, double h);
  * strict: refuse a near-singular M (-1) rather than factorise it with new
  * pivots, which allocates.  0 ok, -1 failure. */
 int edl__fixed_matrix(edl_sim *s, double t, const double *x, double h, SUNMatrix A, SUNLinearSolver LS,
-                      int strict, double *minv);
+                      int strict, float *minv);
 /* The instances' step_completed at (t, x), after an evaluation there. */
 void edl__step_completed(edl_sim *s, double t, const double *x);
 
@@ -210,7 +211,7 @@ N_Vector edl__nv_new(sunindextype n, SUNContext ctx);
 /* Rows a dense inverse's column takes: n rounded up to DENSE_BLOCK (the
  * padding rows zero). */
 int edl__dense_ld(int n);
-/* LAPACK's workspace for n states and the solve's vector (edl_sim.dense). */
+/* LAPACK's workspace for n states, the double matrix and the solve's vector (edl_sim.dense). */
 int edl__dense_ws_init(edl__dense_ws *w, int n); /* 0 ok; free with edl__dense_ws_free either way */
 void edl__dense_ws_free(edl__dense_ws *w);
 /* LAPACK loaded (first call: dlopen of liblapack.so.3, and OpenBLAS, if
@@ -220,10 +221,11 @@ int edl__dense_available(void);
 /* minv = (D^-1 M D)^-1, D = diag(nominal), M sparse (the system's pattern,
  * scale its entries' nominal[col] / nominal[row]: edl__sls_scale);
  * column-major with leading dimension edl__dense_ld(n), the padding rows
- * zero.  0 ok, -1 M singular. */
-int edl__dense_invert(edl__dense_ws *w, SUNMatrix M, const double *scale, double *minv);
-/* x = D minv (D^-1 b); x may be b. */
-void edl__dense_solve(const edl__dense_ws *w, const double *minv, const double *nominal, const double *b, double *x);
+ * zero; computed in double, stored in single precision.  0 ok, -1 M
+ * singular (or an entry of the inverse beyond the float range). */
+int edl__dense_invert(edl__dense_ws *w, SUNMatrix M, const double *scale, float *minv);
+/* x = D minv (D^-1 b), the product in single precision; x may be b. */
+void edl__dense_solve(const edl__dense_ws *w, const float *minv, const double *nominal, const double *b, double *x);
 
 /* ---- sim_worker.c: the fixed step's matrix on a second thread -------------
  * A worker owns a simulation of the same model (its own instances and
@@ -250,7 +252,7 @@ void edl__worker_reset(edl__worker *wk);
  * not NULL; copies what it needs.  At most one job runs: call
  * edl__worker_wait first. */
 void edl__worker_post(edl__worker *wk, double t, const double *x, const double *in_val, SUNMatrix A,
-                      SUNLinearSolver LS, double *minv);
+                      SUNLinearSolver LS, float *minv);
 /* Wait for the posted job: 0 done, -1 it failed, 1 none was posted; *late
  * set to 1 if the job was still running, *rhs_evals to the RHS evaluations
  * it spent. */
