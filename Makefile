@@ -13,7 +13,7 @@ CFLAGS  ?= -O3 -g
 CFLAGS  += -std=c99 -D_POSIX_C_SOURCE=200809L -Wall -Wextra -Wno-unused-parameter -fPIC \
            -Ilibedl/include -I/usr/include/suitesparse
 LDLIBS_CORE := -lsundials_cvode -lsundials_kinsol -lsundials_sunlinsolklu \
-               -lsundials_sunmatrixsparse -lsundials_nvecserial -lklu -lyaml -ldl -lm -pthread
+               -lsundials_sunmatrixsparse -lsundials_nvecserial -lklu -lbtf -lyaml -ldl -lm -pthread
 BUILD   ?= build
 VENV    := .venv
 PY      := $(VENV)/bin/python
@@ -106,6 +106,8 @@ $(BUILD)/tests/%: tests/c/%.c $(wildcard tests/c/*.h) $(LIBEDL)
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS) -Itests/c -o $@ $< -L$(BUILD)/lib -ledl -Wl,-rpath,'$$ORIGIN/../lib' \
 	  $(LDLIBS_CORE)
+# a unit test of the core's internals (its types in libedl/src/sim_impl.h)
+$(BUILD)/tests/test_dense_solve: CFLAGS += -Ilibedl/src
 
 # ---- test ------------------------------------------------------------------
 test: deps build $(CTESTS)

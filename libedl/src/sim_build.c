@@ -709,6 +709,12 @@ void edl_sim_free(edl_sim *s) {
     free(s->nt_colptr); free(s->nt_rowind); free(s->nt_map); free(s->jac_full); free(s->nt_out); free(s->nt_list);
     free(s->colptr); free(s->rowind); free(s->sun_colptr); free(s->sun_rowind); free(s->color); free(s->color_start); free(s->color_cols);
     free(s->k1); free(s->k2); free(s->xs); free(s->fjac); free(s->fwt); free(s->fest); free(s->fcomp); free(s->flist); free(s->fmark); free(s->fage);
-    free(s->fchg); free(s->fhot); free(s->minv); free(s->minv_back); edl__dense_ws_free(s->dense); free(s->dense); free(s->acc); free(s->x_held); free(s->row_live);
+    free(s->fchg); free(s->fhot); free(s->acc); free(s->x_held); free(s->row_live);
+    if (s->dense_inv) {
+        edl__dense_inv_free(&s->dense_inv[0]);
+        edl__dense_inv_free(&s->dense_inv[1]);
+        free(s->dense_inv);
+    }
+    edl__dense_ws_free(s->dense); free(s->dense);
     free(s);
 }

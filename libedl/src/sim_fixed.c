@@ -119,7 +119,7 @@ static int fixed_jacobian(edl_sim *s, double h, const double *f0, int fresh, SUN
 #define ROS2_GAMMA (1.0 + 1.0 / sqrt(2.0))
 
 int edl__fixed_matrix(edl_sim *s, double t, const double *x, double h, SUNMatrix A, SUNLinearSolver LS,
-                      int strict, float *minv) {
+                      int strict, edl__dense_inv *minv) {
     if (edl__rhs(s, t, x, s->xdot) || edl__jac_fd(s, t, x, s->xdot, SUNSparseMatrix_Data(A))) return -1;
     SUNMatScaleAddI(-(ROS2_GAMMA * h), A);
     if (minv) return edl__dense_invert(s->dense, A, edl__sls_scale(LS), minv);
@@ -225,7 +225,7 @@ static void async_handover(edl_sim *s) {
     s->st.async_waits += late;
     if (rc == 0 && !s->job_stale) {
         if (s->minv) { /* dense: the worker factorises its own matrix, the inverses swap */
-            float *m = s->minv;
+            edl__dense_inv *m = s->minv;
             s->minv = s->minv_back;
             s->minv_back = m;
         } else { /* KLU: the factorisations swap */
@@ -300,14 +300,15 @@ static int start_async(edl_sim *s) {
         /* dense mode where the product with the inverse (n^2 entries, eight
          * at a time) beats KLU's solve (its entries one at a time) */
         if ((double)s->n * s->n <= DENSE_PER_KLU_ENTRY * edl__klu_solve_entries(w->LS) && edl__dense_available()) {
-            size_t nd = (size_t)edl__dense_ld(s->n) * s->n + 1;
-            s->minv = calloc(nd, sizeof(float));
-            s->minv_back = calloc(nd, sizeof(float));
-            s->dense = malloc(sizeof *s->dense);
-            w->dense = malloc(sizeof *w->dense);
-            if (!s->minv || !s->minv_back || !s->dense || !w->dense || edl__dense_ws_init(s->dense, s->n) ||
-                edl__dense_ws_init(w->dense, s->n))
+            s->dense_inv = calloc(2, sizeof *s->dense_inv); /* zeroed: free-able however far this gets */
+            s->dense = calloc(1, sizeof *s->dense);
+            w->dense = calloc(1, sizeof *w->dense);
+            if (!s->dense_inv || !s->dense || !w->dense || edl__dense_inv_init(&s->dense_inv[0], s->n) ||
+                edl__dense_inv_init(&s->dense_inv[1], s->n) || edl__dense_ws_init(s->dense, s->n, s->nnz) ||
+                edl__dense_ws_init(w->dense, s->n, s->nnz))
                 return -1;
+            s->minv = &s->dense_inv[0];
+            s->minv_back = &s->dense_inv[1];
         }
     } else {
         int late;

@@ -38,9 +38,23 @@ typedef struct {
     int *flow_comp;           /* the component of each */
 } sim_node;
 
-/* dense_solve.c: LAPACK's workspace for n states (a: the matrix in double
- * while it is inverted) and the solve's single-precision vector */
-typedef struct { int n, ld, nwork; int *ipiv; double *work, *a; float *y; } edl__dense_ws;
+/* dense_solve.c: the inverse of the fixed step's matrix M in block upper
+ * triangular order, X = T^-1 with T = (D^-1 M D)(p, q) (T's row k is row
+ * p[k] of the nominal-scaled M, its column k column q[k]); X is stored in
+ * single precision, column-major (leading dimension edl__dense_ld(n)),
+ * and row block r (DENSE_BLOCK rows) has entries in columns jlo[r].. only.
+ * It travels with its permutations from the worker to the stepping thread. */
+typedef struct { float *x; int *p, *q, *jlo; } edl__dense_inv;
+/* dense_solve.c: the workspace for n states: LAPACK's pivots, T and X in
+ * double while they are made, the BTF's pattern, permutations and blocks,
+ * the solve's single-precision vector */
+typedef struct {
+    int n, ld;
+    int *ipiv;
+    double *a, *b;
+    float *y;
+    int *ap, *ai, *pinv, *qinv, *r, *g, *work;
+} edl__dense_ws;
 
 struct edl_sim {
     const edl_model *m;
@@ -117,7 +131,8 @@ struct edl_sim {
     int front_worker;         /* the steps solve with the worker sim's (A, LS), else with s's own */
     long fk;                  /* fixed steps since the matrix was last made on this thread */
     int job_stale;            /* the posted job is older than the matrix made here since: dropped */
-    float *minv, *minv_back; /* dense mode: inverses of the front and back matrix (dense_solve.c); NULL: KLU */
+    edl__dense_inv *dense_inv;            /* dense mode: two inverses (owned) */
+    edl__dense_inv *minv, *minv_back;     /* the front and back matrix's inverse in dense_inv (dense_solve.c); NULL: KLU */
     edl__dense_ws *dense;     /* dense mode: LAPACK's workspace (also in the worker's simulation) */
     /* failure attribution */
     int fail_comp, fail_state; double fail_t; edl_status fail_status;
@@ -196,7 +211,7 @@ int edl__fixed_step(edl_sim *s, double h);
  * strict: refuse a near-singular M (-1) rather than factorise it with new
  * pivots, which allocates.  0 ok, -1 failure. */
 int edl__fixed_matrix(edl_sim *s, double t, const double *x, double h, SUNMatrix A, SUNLinearSolver LS,
-                      int strict, float *minv);
+                      int strict, edl__dense_inv *minv);
 /* The instances' step_completed at (t, x), after an evaluation there. */
 void edl__step_completed(edl_sim *s, double t, const double *x);
 
@@ -211,21 +226,26 @@ N_Vector edl__nv_new(sunindextype n, SUNContext ctx);
 /* Rows a dense inverse's column takes: n rounded up to DENSE_BLOCK (the
  * padding rows zero). */
 int edl__dense_ld(int n);
-/* LAPACK's workspace for n states, the double matrix and the solve's vector (edl_sim.dense). */
-int edl__dense_ws_init(edl__dense_ws *w, int n); /* 0 ok; free with edl__dense_ws_free either way */
+/* The workspace for n states and a pattern of nnz entries (edl_sim.dense). */
+int edl__dense_ws_init(edl__dense_ws *w, int n, int nnz); /* 0 ok; free with edl__dense_ws_free either way */
 void edl__dense_ws_free(edl__dense_ws *w);
+/* An inverse's arrays for n states. */
+int edl__dense_inv_init(edl__dense_inv *v, int n); /* 0 ok; free with edl__dense_inv_free either way */
+void edl__dense_inv_free(edl__dense_inv *v);
 /* LAPACK loaded (first call: dlopen of liblapack.so.3, and OpenBLAS, if
  * that is the LAPACK, set to one thread process-wide); 1 if available.
  * Thread-safe.  The other functions need it. */
 int edl__dense_available(void);
-/* minv = (D^-1 M D)^-1, D = diag(nominal), M sparse (the system's pattern,
- * scale its entries' nominal[col] / nominal[row]: edl__sls_scale);
- * column-major with leading dimension edl__dense_ld(n), the padding rows
- * zero; computed in double, stored in single precision.  0 ok, -1 M
- * singular (or an entry of the inverse beyond the float range). */
-int edl__dense_invert(edl__dense_ws *w, SUNMatrix M, const double *scale, float *minv);
-/* x = D minv (D^-1 b), the product in single precision; x may be b. */
-void edl__dense_solve(const edl__dense_ws *w, const float *minv, const double *nominal, const double *b, double *x);
+/* inv = the inverse of D^-1 M D, D = diag(nominal), M sparse (the
+ * system's pattern, scale its entries' nominal[col] / nominal[row]:
+ * edl__sls_scale), in the block upper triangular order of M's nonzero
+ * values; computed in double, stored in single precision.  0 ok, -1 M
+ * singular (or an entry of the inverse beyond the float range).  No
+ * allocation. */
+int edl__dense_invert(edl__dense_ws *w, SUNMatrix M, const double *scale, edl__dense_inv *inv);
+/* x = D Q X P^T D^-1 b, the product in single precision; x may be b. */
+void edl__dense_solve(const edl__dense_ws *w, const edl__dense_inv *inv, const double *nominal, const double *b,
+                      double *x);
 
 /* ---- sim_worker.c: the fixed step's matrix on a second thread -------------
  * A worker owns a simulation of the same model (its own instances and
@@ -252,7 +272,7 @@ void edl__worker_reset(edl__worker *wk);
  * not NULL; copies what it needs.  At most one job runs: call
  * edl__worker_wait first. */
 void edl__worker_post(edl__worker *wk, double t, const double *x, const double *in_val, SUNMatrix A,
-                      SUNLinearSolver LS, float *minv);
+                      SUNLinearSolver LS, edl__dense_inv *minv);
 /* Wait for the posted job: 0 done, -1 it failed, 1 none was posted; *late
  * set to 1 if the job was still running, *rhs_evals to the RHS evaluations
  * it spent. */

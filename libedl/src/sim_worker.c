@@ -40,7 +40,7 @@ struct edl__worker {
     double t, *x, *in_val;
     SUNMatrix A;
     SUNLinearSolver LS;
-    float *minv;
+    edl__dense_inv *minv;
     int batch;                  /* the batch the job replays */
     int status;
     long rhs_evals;
@@ -191,7 +191,7 @@ void edl__worker_record(edl__worker *wk, double t, const double *x, const double
 void edl__worker_reset(edl__worker *wk) { wk->nrec[wk->fill] = 0; }
 
 void edl__worker_post(edl__worker *wk, double t, const double *x, const double *in_val, SUNMatrix A,
-                      SUNLinearSolver LS, float *minv) {
+                      SUNLinearSolver LS, edl__dense_inv *minv) {
     pthread_mutex_lock(&wk->mu);
     wk->t = t;
     memcpy(wk->x, x, (size_t)wk->n * sizeof(double));
