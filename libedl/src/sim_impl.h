@@ -93,11 +93,14 @@ struct edl_sim {
     int nnz; int *colptr, *rowind; int ncolors; int *color;
     sunindextype *sun_colptr, *sun_rowind; /* the pattern in SUNDIALS' index type */
     /* the time integrators' Newton matrix (sim_solve.c, newton_pattern): the
-     * pattern without the decoupled trace species' entries in other rows */
+     * pattern without the decoupled trace species' entries in other rows
+     * and, for CVODE, without the entries zero in every Jacobian so far */
     int nt_nnz; int *nt_colptr, *nt_rowind;
     int *nt_map;              /* per entry its index in the pattern; NULL: the whole pattern */
     unsigned char *nt_out;    /* per state: a trace column left out */
     int *nt_list, nt_nlist;   /* the states left out */
+    unsigned char *nt_live;   /* per pattern entry: nonzero in a Jacobian so far; NULL: all kept */
+    int nt_grow;              /* an entry left out as zero was not: the matrix is to be rebuilt */
     double *jac_full;         /* the FD Jacobian on the whole pattern, before the gather */
     int *color_start, *color_cols; /* columns grouped by colour */
     /* solver */

@@ -47,6 +47,12 @@ static int fill_newton_jac(edl_sim *s, double t, const double *x, const double *
     int rc = edl__jac_fd(s, t, x, f0, s->jac_full);
     double *vals = SUNSparseMatrix_Data(J);
     for (int k = 0; k < s->nt_nnz; k++) vals[k] = s->jac_full[s->nt_map[k]];
+    if (s->nt_live && !rc)
+        for (int k = 0; k < s->nnz; k++)
+            if (!s->nt_live[k] && s->jac_full[k] != 0.0) { /* back in at the end of this step */
+                s->nt_live[k] = 1;
+                s->nt_grow = 1;
+            }
     return rc;
 }
 
@@ -316,8 +322,9 @@ static int same_species(const edl_sim *s, int i, int j) {
 static int newton_pattern(edl_sim *s) {
     free(s->nt_colptr); free(s->nt_rowind); free(s->nt_map);
     s->nt_colptr = s->nt_rowind = s->nt_map = NULL;
+    s->nt_grow = 0;
     if (newton_choose(s)) return -1;
-    if (!s->nt_nlist) return 0;
+    if (!s->nt_nlist && !s->nt_live) return 0;
     s->nt_colptr = calloc((size_t)s->n + 1, sizeof(int));
     s->nt_rowind = malloc((size_t)(s->nnz + 1) * sizeof(int));
     s->nt_map = malloc((size_t)(s->nnz + 1) * sizeof(int));
@@ -328,13 +335,15 @@ static int newton_pattern(edl_sim *s) {
         for (int k = s->colptr[j]; k < s->colptr[j + 1]; k++) {
             int i = s->rowind[k];
             if (s->nt_out[j] && !same_species(s, i, j)) continue;
+            if (s->nt_live && !s->nt_live[k] && i != j) continue;
             s->nt_rowind[q] = i;
             s->nt_map[q++] = k;
         }
         s->nt_colptr[j + 1] = q;
     }
     s->nt_nnz = q;
-    edl_logf(s->log, EDL_LOG_DEBUG, "t = %g s: Newton matrix %d of the pattern's %d entries (%d trace states left out)",
+    edl_logf(s->log, EDL_LOG_DEBUG,
+             "t = %g s: Newton matrix %d of the pattern's %d entries (%d trace states left out, entries zero so far too)",
              s->t, s->nt_nnz, s->nnz, s->nt_nlist);
     return 0;
 }
@@ -379,11 +388,32 @@ static int make_newton_solver(edl_sim *s) {
     return s->LS ? 0 : -1;
 }
 
+/* CVODE with trace_coupling auto: the entries of the Jacobian at the
+ * start that are zero are left out of the Newton matrix until a later
+ * Jacobian has them nonzero (newton_recouple).  The pattern is structural
+ * (what a component may read), but at a given state much of it is exactly
+ * zero: upwind flows do not see their downstream volume, a shut valve
+ * passes nothing, a controller at its limit ignores its error.  Leaving
+ * out an entry that is zero changes nothing in the matrix, only what KLU
+ * factorises: truck13l EECU, WHTC, rtol 1e-4: 1 696 of the 2 702 Newton
+ * entries are nonzero at some Jacobian of the cycle; KLU refactorisation
+ * 39 -> 25 us, solve 4.9 -> 3.4 us.  0 ok (all entries kept if the start's
+ * Jacobian cannot be made), -1 out of memory. */
+static int newton_live_init(edl_sim *s) {
+    if (s->o.fixed_step > 0 || s->o.trace_coupling != EDL_TRACE_AUTO || s->nt_live) return 0;
+    s->nt_live = malloc((size_t)s->nnz + 1);
+    if (!s->jac_full) s->jac_full = malloc((size_t)(s->nnz + 1) * sizeof(double));
+    if (!s->nt_live || !s->jac_full) return -1;
+    int ok = edl__rhs(s, s->t, s->x, s->tmp1) == 0 && edl__jac_fd(s, s->t, s->x, s->tmp1, s->jac_full) == 0;
+    for (int k = 0; k < s->nnz; k++) s->nt_live[k] = !ok || s->jac_full[k] != 0.0;
+    return 0;
+}
+
 /* The time integrators' matrix A (Newton pattern) and its KLU, made at the
  * start of the first integration. */
 int edl__ensure_linear(edl_sim *s) {
     if (s->A) return 0;
-    if (ensure_sundials(s) || newton_pattern(s)) return -1;
+    if (ensure_sundials(s) || newton_live_init(s) || newton_pattern(s)) return -1;
     return make_newton_solver(s);
 }
 
@@ -562,7 +592,7 @@ static void update_stats(edl_sim *s) {
  * (CVODE initialises a new interface only then); once per species at most.
  * 0 ok, -1 failure. */
 static int newton_recouple(edl_sim *s) {
-    int due = 0;
+    int due = s->nt_grow;
     for (int q = 0; q < s->nt_nlist && !due; q++) {
         int j = s->nt_list[q];
         due = !(fabs(s->x[j]) < EDL_TRACE_X_DECOUPLE * s->nominal[j]);
@@ -692,7 +722,7 @@ static int integrate(edl_sim *s, double t_end, out_ctl *oc, volatile int *stop_f
         memcpy(s->x, N_VGetArrayPointer(s->yv), s->n * sizeof(double));
         edl__step_completed(s, s->t, s->x);
         if (emit_rows_upto(s, s->t, oc, tmp)) { rc = -1; break; }
-        if (s->nt_nlist && newton_recouple(s)) {
+        if ((s->nt_nlist || s->nt_grow) && newton_recouple(s)) {
             edl_logf(s->log, EDL_LOG_ERROR, "t = %g s: rebuilding the Newton matrix failed", s->t);
             rc = -1;
             break;

@@ -4,7 +4,8 @@
  * truck13l with its EECU from the WHTC's first row (idle: NOx 2e-5 of the
  * exhaust mass, soot 2e-6, no HC or CO) into its first load:
  *   - the Newton pattern is the structural pattern less entries of
- *     EDL_STATE_TRACE columns, each in a row that is not of the same species;
+ *     EDL_STATE_TRACE columns, each in a row that is not of the same species,
+ *     and less entries zero in the Jacobian (test_sim_newton_pattern);
  *   - at the start every trace species is left out (all below 1e-4);
  *   - by 30 s NOx has risen above 1e-4 and is back in whole; soot, HC and CO
  *     are still out;
@@ -35,27 +36,33 @@ static int is_trace(const char *name) {
 }
 
 /* Every Newton entry is a pattern entry; every entry left out is of a trace
- * column in a row not of its species.  Counts of trace columns complete
- * (every pattern entry kept) per species into whole[4], of all into all[4]. */
+ * column in a row not of its species, or zero in the Jacobian here (CVODE
+ * leaves out the entries zero in every Jacobian so far, sim_solve.c
+ * newton_live_init).  A trace column is counted whole (whole[4], per
+ * species) when each entry of it left out is zero here: the trace rule
+ * leaves out nothing of it; all[4] counts the species' columns. */
 static int check_subset(edl_sim *s, int whole[4], int all[4]) {
     const int *cp, *ri, *ncp, *nri;
     int nnz = edl_sim_pattern(s, &cp, &ri), nt = edl_sim_newton_pattern(s, &ncp, &nri), n = edl_sim_nstates(s);
+    double *J = malloc((size_t)n * n * sizeof(double));
     const char *sp[4] = {"m_NOx", "m_soot", "m_HC", "m_CO"};
-    int ok = nt > 0 && nt <= nnz;
+    int ok = J && nt > 0 && nt <= nnz && edl_sim_jacobian_dense(s, edl_sim_time(s), edl_sim_states(s), 1, J) == 0;
     for (int q = 0; q < 4; q++) whole[q] = all[q] = 0;
     for (int j = 0; j < n && ok; j++) {
         const char *cj = edl_sim_state_name(s, j);
-        int kept = 0, col = cp[j + 1] - cp[j];
+        int cut = 0;
         for (int k = ncp[j]; k < ncp[j + 1]; k++) ok &= entry(cp, ri, nri[k], j) >= 0;
         for (int k = cp[j]; k < cp[j + 1]; k++) {
             int i = ri[k];
-            if (entry(ncp, nri, i, j) >= 0) { kept++; continue; }
+            if (entry(ncp, nri, i, j) >= 0 || J[(size_t)j * n + i] == 0.0) continue;
             const char *dot = strrchr(cj, '.');
             ok &= is_trace(cj) && !(dot && is_species(edl_sim_state_name(s, i), dot + 1));
+            cut++;
         }
         for (int q = 0; q < 4; q++)
-            if (is_species(cj, sp[q])) { all[q]++; whole[q] += kept == col; }
+            if (is_species(cj, sp[q])) { all[q]++; whole[q] += cut == 0; }
     }
+    free(J);
     return ok;
 }
 

@@ -46,14 +46,19 @@ typedef enum {
 } edl_error_norm;
 
 /* What the time integrators' Newton matrix I - gamma J keeps of the trace
- * species' states (EDL_STATE_TRACE, plugin.h).  Either way the iteration
- * solves the full equations; only its matrix differs. */
+ * species' states (EDL_STATE_TRACE, plugin.h) and of the entries that are
+ * zero.  Either way the iteration solves the full equations; only its
+ * matrix differs. */
 typedef enum {
     EDL_TRACE_AUTO = 0, /* leave out the effect on the other states of each trace species
                            whose mass fraction is below EDL_TRACE_X_DECOUPLE in every
                            volume: a sparser factorisation, the Newton rate changes by
                            about that fraction; a species that rises above it goes
-                           back in.  CVODE only: the fixed step always uses the whole
+                           back in.  Also leave out the entries of the pattern that have
+                           been exactly zero in every Jacobian so far (the same matrix,
+                           factorised sparser); one found nonzero goes back in at the
+                           end of that step (a new KLU analysis and a restart of
+                           CVODE).  CVODE only: the fixed step always uses the whole
                            matrix (a W-method's error grows with W - J) */
     EDL_TRACE_FULL = 1  /* the whole Jacobian */
 } edl_trace_coupling;
@@ -157,7 +162,8 @@ int edl_sim_ncolors(const edl_sim *s);
 /* The time integrators' Newton-matrix pattern (CSC; the structural pattern
  * without the entries trace_coupling leaves out) as it is now: made when
  * the solver first starts (in edl_sim_initialize's settling run or at the
- * first step), with fewer entries left out once a species rises.  Its
+ * first step), with fewer entries left out once a species rises or an
+ * entry zero so far is not.  Its
  * number of entries, -1 before the solver started.  Arrays owned by the
  * simulation, valid until the next call that integrates. */
 int edl_sim_newton_pattern(const edl_sim *s, const int **colptr, const int **rowind);
