@@ -706,7 +706,7 @@ void edl_sim_free(edl_sim *s) {
     free(s->ports); free(s->u); free(s->y); free(s->usrc); free(s->udef); free(s->buf);
     free(s->nodes); free(s->order); free(s->groups); free(s->with_states); free(s->with_step);
     free(s->in_val); free(s->in_comp); free(s->in_col); free(s->out_src); free(s->out_val);
-    free(s->nt_colptr); free(s->nt_rowind); free(s->nt_map); free(s->jac_full); free(s->nt_out); free(s->nt_list); free(s->nt_live);
+    free(s->nt_colptr); free(s->nt_rowind); free(s->nt_map); free(s->jac_full); free(s->nt_out); free(s->nt_list); free(s->nt_live); free(s->nt_species);
     free(s->colptr); free(s->rowind); free(s->sun_colptr); free(s->sun_rowind); free(s->color); free(s->color_start); free(s->color_cols);
     free(s->k1); free(s->k2); free(s->xs); free(s->fjac); free(s->fwt); free(s->fest); free(s->fcomp); free(s->flist); free(s->fmark); free(s->fage);
     free(s->fchg); free(s->fhot); free(s->acc); free(s->x_held); free(s->row_live);

@@ -99,6 +99,7 @@ struct edl_sim {
     int *nt_map;              /* per entry its index in the pattern; NULL: the whole pattern */
     unsigned char *nt_out;    /* per state: a trace column left out */
     int *nt_list, nt_nlist;   /* the states left out */
+    int *nt_species, nt_nspecies; /* per state its trace species' number, -1: not a trace state */
     unsigned char *nt_live;   /* per pattern entry: nonzero in a Jacobian so far; NULL: all kept */
     int nt_grow;              /* an entry left out as zero was not: the matrix is to be rebuilt */
     double *jac_full;         /* the FD Jacobian on the whole pattern, before the gather */

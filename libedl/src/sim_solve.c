@@ -17,10 +17,17 @@ static double now_s(void) {
 }
 
 /* The component holding state i, and the state's descriptor. */
+/* The component of state i: the last one whose offset is <= i (the
+ * offsets are the running sum of the state counts, sim_build.c). */
 static int state_comp(const edl_sim *s, int i) {
-    for (int c = 0; c < s->nc; c++)
-        if (i >= s->xoff[c] && i < s->xoff[c] + s->nx[c]) return c;
-    return -1;
+    if (i < 0 || i >= s->n) return -1;
+    int lo = 0, hi = s->nc - 1;
+    while (lo < hi) {
+        int mid = (lo + hi + 1) / 2;
+        if (s->xoff[mid] <= i) lo = mid;
+        else hi = mid - 1;
+    }
+    return lo;
 }
 static const edl_state_desc *state_desc(const edl_sim *s, int i) {
     int c = state_comp(s, i);
@@ -279,14 +286,24 @@ static int ensure_sundials(edl_sim *s) {
  *   species left out took the open-loop truck's error (60 s of WHTC against
  *   rtol 1e-8) from 0.023 % to 0.72 % on p_pt, the NOx mass moving the stiff
  *   post-turbine pressure explicitly. */
-static int species_small(const edl_sim *s, const char *symbol) {
-    for (int k = 0; k < s->n; k++) {
-        const edl_state_desc *dk = state_desc(s, k);
-        if ((dk->flags & EDL_STATE_TRACE) && !strcmp(dk->symbol, symbol) &&
-            !(fabs(s->x[k]) < EDL_TRACE_X_DECOUPLE * s->nominal[k]))
-            return 0;
+/* Each state's trace species as a number (s->nt_species; -1: not a trace
+ * state), the species told apart by their symbol; 0 ok, -1 out of memory. */
+static int number_species(edl_sim *s) {
+    s->nt_species = malloc(((size_t)s->n + 1) * sizeof(int));
+    int *first = malloc(((size_t)s->n + 1) * sizeof(int)), nsp = 0; /* per species its first state */
+    if (!s->nt_species || !first) { free(first); return -1; }
+    for (int j = 0; j < s->n; j++) {
+        const edl_state_desc *d = state_desc(s, j);
+        int q = 0;
+        if (d->flags & EDL_STATE_TRACE) {
+            while (q < nsp && strcmp(state_desc(s, first[q])->symbol, d->symbol)) q++;
+            if (q == nsp) first[nsp++] = j;
+        }
+        s->nt_species[j] = (d->flags & EDL_STATE_TRACE) ? q : -1;
     }
-    return 1;
+    s->nt_nspecies = nsp;
+    free(first);
+    return 0;
 }
 
 /* The columns left out (s->nt_out, s->nt_list) at the current states: at
@@ -295,23 +312,21 @@ static int newton_choose(edl_sim *s) {
     if (!s->nt_out) {
         s->nt_out = calloc((size_t)s->n + 1, 1);
         s->nt_list = malloc(((size_t)s->n + 1) * sizeof(int));
-        if (!s->nt_out || !s->nt_list) return -1;
+        if (!s->nt_out || !s->nt_list || number_species(s)) return -1;
         for (int j = 0; j < s->n; j++)
-            s->nt_out[j] = s->o.trace_coupling == EDL_TRACE_AUTO && s->o.fixed_step <= 0 &&
-                           (state_desc(s, j)->flags & EDL_STATE_TRACE);
+            s->nt_out[j] = s->o.trace_coupling == EDL_TRACE_AUTO && s->o.fixed_step <= 0 && s->nt_species[j] >= 0;
     }
+    unsigned char *big = calloc((size_t)s->nt_nspecies + 1, 1); /* per species: above the threshold somewhere */
+    if (!big) return -1;
+    for (int k = 0; k < s->n; k++)
+        if (s->nt_species[k] >= 0 && !(fabs(s->x[k]) < EDL_TRACE_X_DECOUPLE * s->nominal[k])) big[s->nt_species[k]] = 1;
     s->nt_nlist = 0;
     for (int j = 0; j < s->n; j++) {
-        if (s->nt_out[j]) s->nt_out[j] = (unsigned char)species_small(s, state_desc(s, j)->symbol);
+        if (s->nt_out[j]) s->nt_out[j] = !big[s->nt_species[j]];
         if (s->nt_out[j]) s->nt_list[s->nt_nlist++] = j;
     }
+    free(big);
     return 0;
-}
-
-/* State i is a trace state of the species of trace state j. */
-static int same_species(const edl_sim *s, int i, int j) {
-    const edl_state_desc *di = state_desc(s, i);
-    return (di->flags & EDL_STATE_TRACE) && !strcmp(di->symbol, state_desc(s, j)->symbol);
 }
 
 /* The Newton pattern from s->nt_out (nt_map NULL when nothing is left out):
@@ -334,7 +349,7 @@ static int newton_pattern(edl_sim *s) {
     for (int j = 0; j < s->n; j++) {
         for (int k = s->colptr[j]; k < s->colptr[j + 1]; k++) {
             int i = s->rowind[k];
-            if (s->nt_out[j] && !same_species(s, i, j)) continue;
+            if (s->nt_out[j] && s->nt_species[i] != s->nt_species[j]) continue;
             if (s->nt_live && !s->nt_live[k] && i != j) continue;
             s->nt_rowind[q] = i;
             s->nt_map[q++] = k;
