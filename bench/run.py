@@ -372,6 +372,8 @@ def targets(results):
     out = {}
 
     def best(prefix, limit_s):
+        if not any(n.startswith(prefix) and "_cvode_" in n for n in by):
+            return None  # not run (--only)
         cands = [r for n, r in by.items() if n.startswith(prefix) and "_cvode_" in n and ok(r)
                  and r.get("accuracy", {}).get("max_err_pct", 1e9) <= 1.0]
         if not cands:
@@ -380,8 +382,11 @@ def targets(results):
         return "%s: wall %.3f s, cpu %.3f s (limit %g s) -> %s" % (
             r["case"], r["wall_time_s"], r["cpu_time_s"], limit_s, "MET" if r["wall_time_s"] <= limit_s else
             ("met on CPU time only" if r["cpu_time_s"] <= limit_s else "NOT MET"))
-    out["truck13l_whtc_under_1s"] = best("truck13l_whtc", 1.0)
-    out["we2011_20min_under_0.1s"] = best("we2011_steps", 0.1)
+    for name, prefix, limit in (("truck13l_whtc_under_1s", "truck13l_whtc", 1.0),
+                                ("we2011_20min_under_0.1s", "we2011_steps", 0.1)):
+        verdict = best(prefix, limit)
+        if verdict:
+            out[name] = verdict
     for n, r in by.items():
         fixed = "_fixed_1ms" in n
         if fixed and not ok(r):
@@ -411,6 +416,14 @@ def targets(results):
             e = r.get("accuracy", {}).get("max_err_pct")
             out[n + "_within_1pct"] = "n/a" if e is None else "%.3f %% (%s) -> %s" % (
                 e, r["accuracy"]["worst_signal"], "MET" if e <= 1.0 else "NOT MET")
+    # the growth of cost with problem size (the issue: the sparse solve should
+    # keep it near linear); an exponent above 1.2 is a super-linear cost, e.g.
+    # a loop over all states inside one over all states
+    for r in results:
+        for fam, e in (r.get("exponents") or {}).items() if r.get("case") == "scaling_summary" else ():
+            k = e.get("exponent_cpu_time_large") or e.get("exponent_cpu_time")
+            out["scaling_%s_near_linear" % fam] = "CPU time ~ states^%.2f above 100 states -> %s" % (
+                k, "MET" if k <= 1.2 else "NOT MET")
     return out
 
 
