@@ -102,6 +102,7 @@ struct edl_sim {
     int *nt_species, nt_nspecies; /* per state its trace species' number, -1: not a trace state */
     unsigned char *nt_live;   /* per pattern entry: nonzero in a Jacobian so far; NULL: all kept */
     int nt_grow;              /* an entry left out as zero was not: the matrix is to be rebuilt */
+    int nt_ngrow;             /* such rebuilds so far (newton_recouple) */
     double *jac_full;         /* the FD Jacobian on the whole pattern, before the gather */
     int *color_start, *color_cols; /* columns grouped by colour */
     /* solver */

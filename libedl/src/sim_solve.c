@@ -414,8 +414,11 @@ static int make_newton_solver(edl_sim *s) {
  * entries are nonzero at some Jacobian of the cycle; KLU refactorisation
  * 39 -> 25 us, solve 4.9 -> 3.4 us.  0 ok (all entries kept if the start's
  * Jacobian cannot be made), -1 out of memory. */
+#define NEWTON_GROWTHS_MAX 32 /* see newton_recouple */
 static int newton_live_init(edl_sim *s) {
-    if (s->o.fixed_step > 0 || s->o.trace_coupling != EDL_TRACE_AUTO || s->nt_live) return 0;
+    if (s->o.fixed_step > 0 || s->o.trace_coupling != EDL_TRACE_AUTO || s->nt_live ||
+        s->nt_ngrow >= NEWTON_GROWTHS_MAX)
+        return 0;
     s->nt_live = malloc((size_t)s->nnz + 1);
     if (!s->jac_full) s->jac_full = malloc((size_t)(s->nnz + 1) * sizeof(double));
     if (!s->nt_live || !s->jac_full) return -1;
@@ -602,10 +605,13 @@ static void update_stats(edl_sim *s) {
 }
 
 /* CVODE: a trace species left out of the Newton matrix that has risen to
- * EDL_TRACE_X_DECOUPLE somewhere goes back in for the rest of the run: a
- * new pattern, KLU analysis and linear solver interface, and a restart
- * (CVODE initialises a new interface only then); once per species at most.
- * 0 ok, -1 failure. */
+ * EDL_TRACE_X_DECOUPLE somewhere goes back in for the rest of the run, and
+ * so do the entries zero so far that a Jacobian found nonzero: a new
+ * pattern, KLU analysis and linear solver interface, and a restart (CVODE
+ * initialises a new interface only then); once per species at most.  A
+ * restart begins again at order 1 with a small step, so after
+ * NEWTON_GROWTHS_MAX growths of the zero entries the whole pattern is kept
+ * (the truck13l runs take 1-18 over their cycles).  0 ok, -1 failure. */
 static int newton_recouple(edl_sim *s) {
     int due = s->nt_grow;
     for (int q = 0; q < s->nt_nlist && !due; q++) {
@@ -613,6 +619,12 @@ static int newton_recouple(edl_sim *s) {
         due = !(fabs(s->x[j]) < EDL_TRACE_X_DECOUPLE * s->nominal[j]);
     }
     if (!due) return 0;
+    if (s->nt_grow && ++s->nt_ngrow >= NEWTON_GROWTHS_MAX) {
+        free(s->nt_live);
+        s->nt_live = NULL;
+        edl_logf(s->log, EDL_LOG_INFO, "t = %g s: %d growths of the Newton matrix; the whole pattern from now on",
+                 s->t, s->nt_ngrow);
+    }
     SUNMatrix A_old = s->A;
     SUNLinearSolver LS_old = s->LS;
     s->A = NULL;

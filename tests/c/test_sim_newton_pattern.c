@@ -9,7 +9,10 @@
  *  - x1 and x2 at 2 s equal the closed form to 1e-7 (a matrix that missed
  *    the coupling after t_on would still converge, so the pattern checks
  *    above are what fail if the entry were not taken back);
- *  - trace_coupling full and the fixed step keep the whole block. */
+ *  - trace_coupling full and the fixed step keep the whole block;
+ *  - 40 such components whose couplings start 0.1 s apart: the first
+ *    growths are taken one by one, and after 32 of them (a restart each)
+ *    the whole pattern is kept, (x2, x1) of every component included. */
 #include <math.h>
 #include "check.h"
 #include "sim_registry.h"
@@ -41,6 +44,17 @@ static edl_sim *start(const edl_model *m, edl_log *log, edl_trace_coupling tc, d
         s = NULL;
     }
     return s;
+}
+
+/* NLATE components l<k> with t_on = 0.1 k s */
+#define NLATE 40
+static edl_model *late_model(edl_registry *reg, edl_log *log) {
+    static char text_n[NLATE * 96 + 64];
+    size_t len = (size_t)snprintf(text_n, sizeof text_n, "components:\n");
+    for (int k = 1; k <= NLATE; k++)
+        len += (size_t)snprintf(text_n + len, sizeof text_n - len,
+                                "  l%d: {plugin: test.late_coupling, a: 1.0, b: 3.0, c: 5.0, t_on: %.1f}\n", k, 0.1 * k);
+    return edl_model_parse(text_n, len, "late_n.yaml", ".", reg, log);
 }
 
 int main(void) {
@@ -77,6 +91,26 @@ int main(void) {
         edl_sim_free(x);
     }
     edl_model_free(m);
+    edl_model *mn = late_model(reg, &log);
+    CHECK(mn != NULL, "the model of %d components loads", NLATE);
+    edl_sim *sn = mn ? start(mn, &log, EDL_TRACE_AUTO, 0.0) : NULL;
+    CHECK(sn != NULL, "it starts");
+    if (sn) {
+        const int *cp, *ri;
+        CHECK(edl_sim_advance(sn, 1.05) == 0, "to 1.05 s");
+        int n1 = edl_sim_newton_pattern(sn, &cp, &ri);
+        /* the diagonals and the couplings started so far (each found at a
+         * Jacobian after its t_on, one growth each) */
+        CHECK(n1 > 2 * NLATE && n1 <= 2 * NLATE + 10, "at 1.05 s: %d entries (diagonals %d, 10 couplings started)",
+              n1, 2 * NLATE);
+        CHECK(edl_sim_advance(sn, 4.5) == 0, "to 4.5 s");
+        int n2 = edl_sim_newton_pattern(sn, &cp, &ri), back = 1;
+        for (int k = 0; k < NLATE; k++) back &= has(sn, 2 * k + 1, 2 * k) == 1;
+        CHECK(n2 == 4 * NLATE && back, "at 4.5 s the whole pattern, (x2, x1) included: %d of %d entries", n2,
+              4 * NLATE);
+    }
+    edl_sim_free(sn);
+    edl_model_free(mn);
     edl_registry_free(reg);
     return check_done();
 }
