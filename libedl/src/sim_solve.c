@@ -16,9 +16,9 @@ static double now_s(void) {
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-/* The component holding state i, and the state's descriptor. */
-/* The component of state i: the last one whose offset is <= i (the
- * offsets are the running sum of the state counts, sim_build.c). */
+/* The component holding state i (the last one whose offset is <= i: the
+ * offsets are the running sum of the state counts, sim_build.c), and the
+ * state's descriptor. */
 static int state_comp(const edl_sim *s, int i) {
     if (i < 0 || i >= s->n) return -1;
     int lo = 0, hi = s->nc - 1;
