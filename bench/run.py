@@ -420,7 +420,9 @@ def targets(results):
     # keep it near linear); an exponent above 1.2 is a super-linear cost, e.g.
     # a loop over all states inside one over all states
     for r in results:
-        for fam, e in (r.get("exponents") or {}).items() if r.get("case") == "scaling_summary" else ():
+        if r.get("case") != "scaling_summary":
+            continue
+        for fam, e in r["exponents"].items():
             k = e.get("exponent_cpu_time_large") or e.get("exponent_cpu_time")
             out["scaling_%s_near_linear" % fam] = "CPU time ~ states^%.2f above 100 states -> %s" % (
                 k, "MET" if k <= 1.2 else "NOT MET")
