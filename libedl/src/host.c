@@ -38,6 +38,11 @@ static double host_gas_T_isentropic(void *ctx, double T_1, double pi, const doub
     return edl_medium_T_isentropic(((edl_hostctx *)ctx)->medium, T_1, pi, X, props);
 }
 
+static int host_output_wanted(void *ctx, uint32_t index) {
+    const edl_hostctx *c = ctx;
+    return !c->read_by_inputs || *c->reporting || c->read_by_inputs[index];
+}
+
 static double host_gas_s(void *ctx, double T, double p, const double *X) {
     return edl_medium_s(((edl_hostctx *)ctx)->medium, T, p, X);
 }
@@ -91,6 +96,7 @@ const edl_host_t edl_host_table = {
     host_log, host_gas_props, host_gas_T_from_h, host_gas_s,
     host_table_load, edl_table_dims, edl_table_eval1, edl_table_eval2,
     host_alloc, host_free, host_table_extent, host_gas_T_from_u, host_gas_T_isentropic,
+    host_output_wanted,
 };
 
 void edl_hostctx_init(edl_hostctx *c, const char *name, const char *file, int line,

@@ -27,6 +27,11 @@ typedef struct {
     const char *const *str;           /* the instance's STRING parameter values */
     edl_table **tables;      /* tables loaded by this instance (owned) */
     int ntables, cap_tables;
+    /* output_wanted: per output 1 when another component's input reads it
+     * (NULL: every output is read, as in the test harness), and the
+     * simulation's flag raised while every output is read (reporting) */
+    const unsigned char *read_by_inputs;
+    const int *reporting;
 } edl_hostctx;
 
 extern const edl_host_t edl_host_table;

@@ -493,6 +493,7 @@ static int wire(edl_sim *s, edges *reads) {
     unsigned char *b = s->buf;
     s->ports = calloc(s->nc, sizeof *s->ports);
     s->u = calloc(s->nc, sizeof *s->u); s->y = calloc(s->nc, sizeof *s->y);
+    s->y_read = calloc(s->nc, sizeof *s->y_read);
     s->usrc = calloc(s->nc, sizeof *s->usrc);
     s->udef = calloc(nin + 1, sizeof(double));
     int kdef = 0;
@@ -506,6 +507,9 @@ static int wire(edl_sim *s, edges *reads) {
         }
         s->u[i] = calloc(d->ninputs + 1, sizeof(double));
         s->y[i] = calloc(d->noutputs + 1, sizeof(double));
+        s->y_read[i] = calloc(d->noutputs + 1, 1);
+        s->inst[i].hctx.read_by_inputs = s->y_read[i];
+        s->inst[i].hctx.reporting = &s->reporting;
         s->usrc[i] = calloc(d->ninputs + 1, sizeof(double *));
         for (uint32_t j = 0; j < d->ninputs; j++) {
             s->udef[kdef] = d->inputs[j].def;
@@ -519,6 +523,7 @@ static int wire(edl_sim *s, edges *reads) {
             int src = nd->ends[0].comp;
             for (int j = 1; j < nd->n; j++) {
                 s->usrc[nd->ends[j].comp][nd->ends[j].index] = &s->y[src][nd->ends[0].index];
+                s->y_read[src][nd->ends[0].index] = 1;
                 if (outputs_read(s, nd->ends[j].comp, 0, (uint32_t)nd->ends[j].index)) edge_add(reads, src, nd->ends[j].comp);
             }
             continue;
@@ -693,6 +698,7 @@ void edl_sim_free(edl_sim *s) {
         if (s->ports) free(s->ports[i]);
         if (s->u) free(s->u[i]);
         if (s->y) free(s->y[i]);
+        if (s->y_read) free(s->y_read[i]);
         if (s->usrc) free(s->usrc[i]);
     }
     for (int i = 0; i < s->nnodes; i++) {
@@ -703,7 +709,7 @@ void edl_sim_free(edl_sim *s) {
     if (s->state_names) for (int i = 0; i < s->n; i++) free(s->state_names[i]);
     free(s->state_names); free(s->inst); free(s->xoff); free(s->nx);
     free(s->x); free(s->x_init); free(s->nominal); free(s->xdot); free(s->tmp1); free(s->tmp2); free(s->tmp3); free(s->tmp4);
-    free(s->ports); free(s->u); free(s->y); free(s->usrc); free(s->udef); free(s->buf);
+    free(s->ports); free(s->u); free(s->y); free(s->y_read); free(s->usrc); free(s->udef); free(s->buf);
     free(s->nodes); free(s->order); free(s->groups); free(s->with_states); free(s->with_step);
     free(s->in_val); free(s->in_comp); free(s->in_col); free(s->out_src); free(s->out_val);
     free(s->nt_colptr); free(s->nt_rowind); free(s->nt_map); free(s->jac_full); free(s->nt_out); free(s->nt_list); free(s->nt_live); free(s->nt_species);

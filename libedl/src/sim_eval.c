@@ -425,7 +425,9 @@ double edl_sim_time(const edl_sim *s) { return s->t; }
 double edl_sim_get_input(const edl_sim *s, int i) { return s->in_val[i]; }
 
 const double *edl_sim_outputs(edl_sim *s) {
+    s->reporting = 1; /* every output, those no input reads too (output_wanted) */
     edl__rhs(s, s->t, s->x, s->xdot);
+    s->reporting = 0;
     s->st.rhs_evals--; /* output evaluation is not a solver RHS evaluation */
     for (int i = 0; i < s->m->noutputs; i++) s->out_val[i] = *s->out_src[i];
     return s->out_val;

@@ -69,6 +69,8 @@ struct edl_sim {
     char **state_names;
     edl_port_io **ports;      /* per component */
     double **u, **y;          /* per component inputs and outputs */
+    unsigned char **y_read;   /* per component output: 1 when a component input reads it */
+    int reporting;            /* raised while an evaluation reports every output (output_wanted) */
     const double ***usrc;     /* per component input: where its value comes from */
     double *udef;             /* storage of unconnected input defaults */
     unsigned char *buf;       /* all port buffers */

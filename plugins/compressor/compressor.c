@@ -171,7 +171,8 @@ static edl_status outputs(void *self, const edl_eval *ev) {
     ev->y[Y_PI_C] = PI_c;
     ev->y[Y_ETA_C] = eta;
     ev->y[Y_P_C] = P_c;
-    ev->y[Y_T_OUT] = s->host->gas_T_from_h(s->ctx, g_in.h + dh, a->X, a->T + dh / g_in.cp);
+    if (s->host->output_wanted(s->ctx, Y_T_OUT)) /* a T(h) inversion: only when read */
+        ev->y[Y_T_OUT] = s->host->gas_T_from_h(s->ctx, g_in.h + dh, a->X, a->T + dh / g_in.cp);
     ev->y[Y_N_CORR] = n_corr;
     ev->y[Y_W_CORR] = W_corr;
     ev->y[Y_MAP_STATUS] = map_status(s, n_corr, PI_c, W_corr);

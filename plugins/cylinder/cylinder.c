@@ -209,7 +209,7 @@ static edl_status outputs(void *self, const edl_eval *ev) {
 
     /* Exhaust enthalpy (per rpm energy balance: a h_im + b_b h_fuel =
      * (a + b_b) h_exh + M_e pi/30 + q_block). */
-    double h_exh, T_e;
+    double h_exh, T_e = NAN;
     double E_in = a * im->h + b_b * f->h_fuel - M_e * PI_ / 30.0;
     if (s->T_exh) {
         edl_gas_props g;
@@ -219,8 +219,10 @@ static edl_status outputs(void *self, const edl_eval *ev) {
     } else {
         double q_block = s->x_heat * b_b * s->q_HV;
         h_exh = a + b_b > 0.0 ? (E_in - q_block) / (a + b_b) : im->h;
-        T_e = host->gas_T_from_h(s->ctx, h_exh, X_exh, 800.0);
-        if (!(T_e > 0.0)) return EDL_DISCARD;
+        if (host->output_wanted(s->ctx, Y_T_E)) { /* a T(h) inversion: only when read */
+            T_e = host->gas_T_from_h(s->ctx, h_exh, X_exh, 800.0);
+            if (!(T_e > 0.0)) return EDL_DISCARD;
+        } else if (!isfinite(h_exh)) return EDL_DISCARD;
     }
     double Q_block = n * (E_in - (a + b_b) * h_exh);
 
@@ -247,7 +249,7 @@ static edl_status outputs(void *self, const edl_eval *ev) {
     ev->y[Y_LAMBDA_INV] = O2_avail > O2_need / LAMBDA_CAP ? O2_need / O2_avail
                           : (O2_need > 0.0 ? LAMBDA_CAP : 0.0);
     ev->y[Y_LAMBDA_V] = lv;
-    ev->y[Y_T_E] = T_e;
+    if (T_e == T_e) ev->y[Y_T_E] = T_e;
     ev->y[Y_Q_BLOCK] = Q_block;
     ev->y[Y_X_CO2_IM] = comb_mole_fraction(im->X, EDL_SP_CO2);
     ev->y[Y_W_UNBURNT] = (b_f - b_b) * n;

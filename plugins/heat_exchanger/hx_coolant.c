@@ -91,7 +91,8 @@ static edl_status outputs(void *self, const edl_eval *ev) {
 
     ev->y[Y_Q] = Q;
     ev->y[Y_EPS] = eps;
-    ev->y[Y_T_HOT_OUT] = s->host->gas_T_from_h(s->ctx, uh->h - q_h, uh->X, uh->T - q_h / uh->cp);
+    if (s->host->output_wanted(s->ctx, Y_T_HOT_OUT)) /* a T(h) inversion: only when read */
+        ev->y[Y_T_HOT_OUT] = s->host->gas_T_from_h(s->ctx, uh->h - q_h, uh->X, uh->T - q_h / uh->cp);
     ev->y[Y_T_COOL_OUT] = T_c + dT_cool;
     ev->y[Y_W_HOT] = W_h;
     return EDL_OK;

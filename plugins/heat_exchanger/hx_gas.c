@@ -92,8 +92,11 @@ static edl_status outputs(void *self, const edl_eval *ev) {
 
     ev->y[Y_Q] = Q;
     ev->y[Y_EPS] = eps;
-    ev->y[Y_T_HOT_OUT] = s->host->gas_T_from_h(s->ctx, uh->h - q_h, uh->X, uh->T - q_h / uh->cp);
-    ev->y[Y_T_COLD_OUT] = s->host->gas_T_from_h(s->ctx, uc->h + q_c, uc->X, uc->T + q_c / uc->cp);
+    /* T(h) inversions: only when read */
+    if (s->host->output_wanted(s->ctx, Y_T_HOT_OUT))
+        ev->y[Y_T_HOT_OUT] = s->host->gas_T_from_h(s->ctx, uh->h - q_h, uh->X, uh->T - q_h / uh->cp);
+    if (s->host->output_wanted(s->ctx, Y_T_COLD_OUT))
+        ev->y[Y_T_COLD_OUT] = s->host->gas_T_from_h(s->ctx, uc->h + q_c, uc->X, uc->T + q_c / uc->cp);
     ev->y[Y_W_HOT] = W_h;
     ev->y[Y_W_COLD] = W_c;
     return EDL_OK;

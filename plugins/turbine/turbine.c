@@ -251,7 +251,8 @@ static edl_status outputs(void *self, const edl_eval *ev) {
     ev->y[Y_PI_T] = PI_t;
     ev->y[Y_ETA_T] = eta;
     ev->y[Y_P_T] = P_t;
-    ev->y[Y_T_OUT] = s->host->gas_T_from_h(s->ctx, g_in.h + dh, a->X, a->T + dh / g_in.cp);
+    if (s->host->output_wanted(s->ctx, Y_T_OUT)) /* a T(h) inversion: only when read */
+        ev->y[Y_T_OUT] = s->host->gas_T_from_h(s->ctx, g_in.h + dh, a->X, a->T + dh / g_in.cp);
     ev->y[Y_BSR] = s->R_t * w / sqrt(2.0 * (dh_is > 1.0 ? dh_is : 1.0));
     ev->y[Y_Q_LOSS] = P_gas - P_t;
     ev->y[Y_N_CORR] = n_corr;

@@ -39,7 +39,7 @@ extern "C" {
 /* ABI version.  A host refuses a plugin of another major, or of a newer
  * minor than its own.  Minor increments only add fields at struct ends. */
 #define EDL_ABI_MAJOR 1
-#define EDL_ABI_MINOR 3
+#define EDL_ABI_MINOR 4
 
 /* ---- status codes (FMI 3) -------------------------------------------- */
 typedef enum {
@@ -318,6 +318,19 @@ struct edl_host {
      * rounding; NaN when T_1 or pi is not positive.  Thread-safe, no
      * allocation. */
     double (*gas_T_isentropic)(void *host_ctx, double T_1, double pi, const double *X, edl_gas_props *props);
+
+    /* ABI 1.4: 1 when output `index` of the calling instance is read at the
+     * evaluation in progress, 0 when nothing reads it there.  The solvers'
+     * evaluations read only the outputs wired to another component's input;
+     * the evaluations that report (output rows, edl_sim_outputs) read every
+     * output.  compute_outputs() may leave an output that is not wanted
+     * unwritten and skip what only it needs (a machine's outlet temperature:
+     * a T(h) inversion a call); the output then keeps its last value until
+     * an evaluation wants it.  Anything else a result depends on must still
+     * be computed.  Call from compute_outputs() or compute_derivatives()
+     * only; no allocation, O(1).  (Like FMI, where only the variables the
+     * importer gets are computed.) */
+    int (*output_wanted)(void *host_ctx, uint32_t index);
 };
 
 /* ---- extension org.edl.dependencies/1 ---------------------------------
