@@ -1,6 +1,7 @@
 /* channel — the friction law of one heat-exchanger gas path (see hx.h). */
 #include <math.h>
 #include <string.h>
+#include "edl/orifice_law.h"
 #include "hx.h"
 
 int hx_channel_setup(hx_channel *c, const edl_host_t *host, void *ctx, const char *side,
@@ -29,7 +30,7 @@ double hx_channel_flow(const hx_channel *c, double dp, double rho_up) {
     double adp = fabs(dp);
     double scale = adp > c->dp_lin ? 1.0 : adp / c->dp_lin;
     if (adp < c->dp_lin) adp = c->dp_lin;
-    double W = rho_up * c->A * pow(2.0 * adp / (c->f * rho_up), 1.0 / c->n) * scale;
+    double W = rho_up * c->A * edl_flow_root(2.0 * adp / (c->f * rho_up), c->n) * scale;
     return dp >= 0.0 ? W : -W;
 }
 

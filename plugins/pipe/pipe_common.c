@@ -43,7 +43,9 @@ static double k_sutherland(double T) {
 void pipe_heat_eval(const pipe_cfg *c, const edl_gas_state *in, double W_abs,
                     const edl_heat_state *wall, pipe_heat *out) {
     static const double pi = 3.14159265358979323846;
-    double mu = mu_sutherland(in->T), k = k_sutherland(in->T);
+    int db = wall && c->heat == PIPE_HEAT_DITTUS_BOELTER;
+    /* mu (two pows) for Re, read by Dittus-Boelter or as the output Re */
+    double mu = db || c->host->output_wanted(c->ctx, PIPE_Y_RE) ? mu_sutherland(in->T) : NAN;
     out->Re = W_abs * c->d / (c->A * mu);
     out->Nu = 0.0;
     out->hA = 0.0;
@@ -52,7 +54,7 @@ void pipe_heat_eval(const pipe_cfg *c, const edl_gas_state *in, double W_abs,
     if (!wall || c->heat == PIPE_HEAT_NONE) return;
     if (c->heat == PIPE_HEAT_CONSTANT) out->hA = c->hA;
     else {
-        double Pr = mu * in->cp / k;
+        double k = k_sutherland(in->T), Pr = mu * in->cp / k;
         double b = wall->T > in->T ? c->b_heat : c->b_cool;
         out->Nu = c->C * pow(out->Re, c->a) * pow(Pr, b);
         out->hA = out->Nu * k / c->d * pi * c->d * c->L;
@@ -74,7 +76,7 @@ void pipe_write_flows(const edl_eval *ev, double m, double Q) {
 void pipe_write_outputs(const edl_eval *ev, double W, const pipe_heat *ht, double *y) {
     if (ev->ports[2].connected) ((edl_heat_flow *)ev->ports[2].flow)->Q = ht->Q;
     y[0] = W;
-    y[1] = ht->Re;
+    if (!isnan(ht->Re)) y[1] = ht->Re; /* not computed when not wanted */
     y[2] = ht->Nu;
     y[3] = ht->hA;
     y[4] = ht->Q;

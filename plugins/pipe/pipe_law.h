@@ -30,6 +30,7 @@
 #define EDL_PIPE_LAW_H
 
 #include <math.h>
+#include "edl/orifice_law.h"
 #include "edl/plugin.h"
 
 typedef enum { PIPE_HEAT_NONE = 0, PIPE_HEAT_CONSTANT, PIPE_HEAT_DITTUS_BOELTER } pipe_heat_model;
@@ -69,7 +70,8 @@ typedef struct {
     {"b", EDL_PORT_GAS, EDL_ROLE_FLOW, 0, "side b"},                                             \
     {"wall", EDL_PORT_HEAT, EDL_ROLE_FLOW, EDL_PORT_OPTIONAL, "pipe wall (heat transfer per heat_model; adiabatic when open)"}
 
-/* Outputs after the first (W): */
+/* Outputs after the first (W), Re at index PIPE_Y_RE: */
+#define PIPE_Y_RE 1
 #define PIPE_HEAT_OUTPUTS                                                             \
     {"Re", "-", "Reynolds number", 0}, {"Nu", "-", "Nusselt number (dittus_boelter)", 0}, \
     {"hA", "W/K", "gas-wall conductance in use", 0},                                   \
@@ -80,7 +82,7 @@ edl_status pipe_cfg_setup(pipe_cfg *c, const edl_host_t *host, void *ctx, const 
                           const char *const *sp);
 
 static inline double pipe_W_mag(const pipe_cfg *c, double adp, double rho) {
-    return rho * c->A * pow(2.0 * adp * c->d / (c->f * c->L * rho), 1.0 / c->n);
+    return rho * c->A * edl_flow_root(2.0 * adp * c->d / (c->f * c->L * rho), c->n);
 }
 
 /* Mass flow [kg/s] for a pressure drop dp in the flow direction. */
@@ -98,7 +100,9 @@ static inline double pipe_dp_of_W(const pipe_cfg *c, double W, double rho) {
     return copysign(c->f * c->L / c->d * 0.5 * rho * pow(v, c->n), W);
 }
 
-/* Heat transfer for the inlet gas in and |W|; wall NULL when no heat port. */
+/* Heat transfer for the inlet gas in and |W|; wall NULL when no heat port.
+ * Re is NaN (not computed) when neither Dittus-Boelter nor a reader of the
+ * output Re needs it. */
 void pipe_heat_eval(const pipe_cfg *c, const edl_gas_state *in, double W_abs,
                     const edl_heat_state *wall, pipe_heat *out);
 
@@ -107,7 +111,8 @@ void pipe_heat_eval(const pipe_cfg *c, const edl_gas_state *in, double W_abs,
  * H_a + H_b + Q = 0, and W and each WX sum to exactly zero. */
 void pipe_write_flows(const edl_eval *ev, double m, double Q);
 
-/* The outputs W, Re, Nu, hA, Q, T_out at y (Q also to the wall port). */
+/* The outputs W, Re, Nu, hA, Q, T_out at y (Q also to the wall port; Re
+ * left as it was when not computed). */
 void pipe_write_outputs(const edl_eval *ev, double W, const pipe_heat *ht, double *y);
 
 #endif

@@ -87,7 +87,7 @@ static edl_status setup(void *self, const edl_host_t *host, void *ctx, const dou
 }
 
 static double W_mag(const valve_measured_t *v, double adp, double rho) {
-    return rho * v->A * pow(2.0 * adp / (v->zeta * rho), 1.0 / v->n);
+    return rho * v->A * edl_flow_root(2.0 * adp / (v->zeta * rho), v->n);
 }
 
 static edl_status eval_outputs(void *self, const edl_eval *ev) {

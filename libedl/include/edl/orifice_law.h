@@ -33,6 +33,13 @@ static inline double orifice_psi(double PI, double g, double PI_lin, int *choked
     return orifice_psi_sub(PI, g);
 }
 
+/* x^(1/n), the flow of a loss law dp ~ W^n: sqrt for the quadratic law, x
+ * for the linear one, pow otherwise (pow costs about 120 instructions, sqrt
+ * 20: the restrictions of truck13l ran 0.4 M pows a simulated minute). */
+static inline double edl_flow_root(double x, double n) {
+    return n == 2.0 ? sqrt(x) : n == 1.0 ? x : pow(x, 1.0 / n);
+}
+
 /* Signed mass flow from a to b [kg/s] through the effective area CdA [m2]. */
 static inline double orifice_W(const edl_gas_state *a, const edl_gas_state *b, double CdA,
                                double PI_lin, int *choked) {
