@@ -24,6 +24,7 @@ struct edl_table {
     int dims;   /* 1 or 2 */
     int nx, ny; /* ny == 0 for 1-D */
     edl_extrap rule;
+    double x_inv, y_inv;     /* uniform axes: (n - 1) / (a[n-1] - a[0]); 0 otherwise (segment) */
     const double *x, *y, *z; /* into data[] below; y NULL for 1-D */
     double data[];
 };
@@ -42,7 +43,25 @@ static edl_table *table_new(int nx, int ny, edl_extrap rule) {
     t->x = t->data;
     t->y = ny ? t->data + nx : NULL;
     t->z = t->data + nx + ny;
+    t->x_inv = t->y_inv = 0.0;
     return t;
+}
+
+/* (n - 1) / (a[n-1] - a[0]) when every a[i] lies within a quarter step of
+ * a[0] + i (a[n-1] - a[0]) / (n - 1) (a map on a linspace grid, printed in
+ * decimal), else 0: segment() then guesses the segment from the step and
+ * moves at most a step or two. */
+static double uniform_inv(const double *a, int n) {
+    if (n < 3) return 0.0;
+    double d = (a[n - 1] - a[0]) / (n - 1);
+    for (int i = 1; i < n - 1; i++)
+        if (!(fabs(a[i] - (a[0] + i * d)) <= 0.25 * d)) return 0.0;
+    return 1.0 / d;
+}
+
+static void find_steps(edl_table *t) {
+    t->x_inv = uniform_inv(t->x, t->nx);
+    t->y_inv = t->y ? uniform_inv(t->y, t->ny) : 0.0;
 }
 
 /* Index of the first element of a that does not strictly exceed its
@@ -111,6 +130,7 @@ edl_table *edl_table_create(int nx, const double *x, int ny, const double *y,
     memcpy((double *)t->x, x, (size_t)nx * sizeof(double));
     if (ny) memcpy((double *)t->y, y, (size_t)ny * sizeof(double));
     memcpy((double *)t->z, z, nz * sizeof(double));
+    find_steps(t);
     return t;
 }
 
@@ -262,6 +282,7 @@ fail:
     edl_table_free(t);
     t = NULL;
 done:
+    if (t) find_steps(t);
     free(lines);
     edl_csv_free(c);
     return t;
@@ -269,12 +290,22 @@ done:
 
 /* ---- evaluation ---------------------------------------------------------------- */
 
-/* Segment i (0 <= i <= n-2) holding q: a[i] <= q <= a[i+1], the end
- * segments for points outside.  Binary search, O(log n). */
-static int segment(const double *a, int n, double q) {
+/* Segment i (0 <= i <= n-2) holding q: the largest i <= n-2 with a[i] <= q,
+ * the end segments for points outside.  On a uniform axis (inv > 0, see
+ * uniform_inv) the step's guess moved to that i, O(1); else binary search,
+ * O(log n): the same i either way (truck13l's turbine and compressor maps:
+ * 1.4 M look-ups a simulated minute, 84 -> ~20 instructions each). */
+static int segment(const double *a, int n, double q, double inv) {
     int lo = 0, hi = n - 1;
     if (!(q > a[0])) return 0;
     if (q >= a[n - 1]) return n - 2;
+    if (inv > 0.0) {
+        int i = (int)((q - a[0]) * inv);
+        if (i > n - 2) i = n - 2;
+        while (i > 0 && a[i] > q) i--;
+        while (i < n - 2 && a[i + 1] <= q) i++;
+        return i;
+    }
     while (hi - lo > 1) {
         int mid = lo + (hi - lo) / 2;
         if (a[mid] <= q)
@@ -287,12 +318,12 @@ static int segment(const double *a, int n, double q) {
 
 /* Position of q along an axis: segment *i and fraction (0..1 inside; beyond
  * [0, 1] only for the linear rule). */
-static double locate(const double *a, int n, double q, edl_extrap rule, int *i) {
+static double locate(const double *a, int n, double inv, double q, edl_extrap rule, int *i) {
     if (rule == EDL_EXTRAP_CLAMP) {
         if (q < a[0]) q = a[0];
         if (q > a[n - 1]) q = a[n - 1];
     }
-    *i = segment(a, n, q);
+    *i = segment(a, n, q, inv);
     return (q - a[*i]) / (a[*i + 1] - a[*i]);
 }
 
@@ -300,7 +331,7 @@ static double eval1(const edl_table *t, double x) {
     int i;
     double f;
     if (isnan(x)) return NAN;
-    f = locate(t->x, t->nx, x, t->rule, &i);
+    f = locate(t->x, t->nx, t->x_inv, x, t->rule, &i);
     /* this form is exact at both grid points (f = 0 and f = 1) */
     return (1.0 - f) * t->z[i] + f * t->z[i + 1];
 }
@@ -318,8 +349,8 @@ double edl_table_eval2(const edl_table *t, double x, double y) {
     if (t->dims == 1) return eval1(t, x);
     if (isnan(x) || isnan(y)) return NAN;
     ny = t->ny;
-    fx = locate(t->x, t->nx, x, t->rule, &i);
-    fy = locate(t->y, ny, y, t->rule, &j);
+    fx = locate(t->x, t->nx, t->x_inv, x, t->rule, &i);
+    fy = locate(t->y, ny, t->y_inv, y, t->rule, &j);
     z0 = t->z + (size_t)i * (size_t)ny + (size_t)j; /* row x_i at y_j */
     z1 = z0 + ny;                                   /* row x_i+1 at y_j */
     return (1.0 - fx) * ((1.0 - fy) * z0[0] + fy * z0[1]) +

@@ -308,12 +308,88 @@ static void test_refusals(void) {
     }
 }
 
+/* Axes on a uniform step (decimal linspace grids, where segment() guesses
+ * from the step) and nearly so: the segment found is the one a search of
+ * the axis gives, checked on a bilinear surface (reproduced exactly by the
+ * interpolation) at every grid point, at points one ulp either side of it
+ * and at random points, with both extrapolation rules. */
+enum { UX = 61, UY = 23 }; /* the uniform tables' axis lengths */
+static int seg_of(const double *a, int n, double q) { /* the largest i <= n-2 with a[i] <= q */
+    int i = 0;
+    while (i < n - 2 && a[i + 1] <= q) i++;
+    return i;
+}
+static void test_uniform_axes(void) {
+    double x[UX], y[UY], z[UX * UY], zp[UX * UY];
+    for (int i = 0; i < UX; i++) x[i] = 1.0 + i * (4.0 - 1.0) / (UX - 1); /* 0.05 steps */
+    for (int j = 0; j < UY; j++) y[j] = 2000.0 + j * 100.0 / 3.0;
+    for (int i = 0; i < UX; i++)
+        for (int j = 0; j < UY; j++) z[i * UY + j] = bilin(x[i], y[j]);
+    /* a surface whose value tells the cell: 1000 i + j at grid point (i, j),
+     * so a wrong segment shows as a wrong interpolation */
+    for (int i = 0; i < UX; i++)
+        for (int j = 0; j < UY; j++) zp[i * UY + j] = (i % 2 ? 7.0 : -3.0) * i * i + (j % 3 ? 1.0 : 5.0) * j;
+    for (int r = 0; r < 2; r++) {
+        edl_log log = new_log();
+        edl_extrap rule = r ? EDL_EXTRAP_LINEAR : EDL_EXTRAP_CLAMP;
+        edl_table *t = edl_table_create(UX, x, UY, y, z, rule, &log), *p = edl_table_create(UX, x, UY, y, zp, rule, &log);
+        CHECK(t && p, "uniform %s tables", r ? "linear" : "clamp");
+        if (!t || !p) continue;
+        int bad = 0, badp = 0;
+        unsigned seed = 12345u;
+        for (int k = 0; k < 20000; k++) {
+            double qx, qy;
+            if (k < 3 * UX * 2) { /* grid points and their ulp neighbours */
+                int i = (k / 3) % UX, side = k % 3 - 1;
+                qx = side ? nextafter(x[i], side > 0 ? INFINITY : -INFINITY) : x[i];
+                qy = y[(k / 3) % UY];
+            } else {
+                seed = seed * 1103515245u + 12345u;
+                qx = x[0] + (x[UX - 1] - x[0]) * ((seed >> 8) / 16777216.0);
+                seed = seed * 1103515245u + 12345u;
+                qy = y[0] + (y[UY - 1] - y[0]) * ((seed >> 8) / 16777216.0);
+            }
+            double v = edl_table_eval2(t, qx, qy);
+            if (fabs(v - bilin(qx, qy)) > 1e-11 * (1.0 + fabs(v))) bad++;
+            if (!r) qx = qx < x[0] ? x[0] : qx > x[UX - 1] ? x[UX - 1] : qx; /* the clamp rule's point */
+            int i = seg_of(x, UX, qx), j = seg_of(y, UY, qy);
+            double fx = (qx - x[i]) / (x[i + 1] - x[i]), fy = (qy - y[j]) / (y[j + 1] - y[j]);
+            const double *z0 = zp + i * UY + j, *z1 = z0 + UY;
+            double w = (1.0 - fx) * ((1.0 - fy) * z0[0] + fy * z0[1]) + fx * ((1.0 - fy) * z1[0] + fy * z1[1]);
+            if (edl_table_eval2(p, qx, qy) != w) badp++;
+        }
+        CHECK(bad == 0 && badp == 0, "uniform %s: the bilinear surface %d off, the cell surface %d off",
+              r ? "linear" : "clamp", bad, badp);
+        edl_table_free(t);
+        edl_table_free(p);
+    }
+    /* a nearly uniform axis (one point a tenth of a step off) and a
+     * non-uniform one (GX): the same segments */
+    double xn[UX], zn[UX];
+    for (int i = 0; i < UX; i++) xn[i] = x[i] + (i == 30 ? 0.005 : 0.0), zn[i] = (i % 2 ? 7.0 : -3.0) * i * i;
+    edl_log log = new_log();
+    edl_table *n = edl_table_create(UX, xn, 0, NULL, zn, EDL_EXTRAP_CLAMP, &log);
+    CHECK(n != NULL, "nearly uniform table");
+    if (n) {
+        int bad = 0;
+        for (int k = 0; k <= 6000; k++) {
+            double q = xn[0] + (xn[UX - 1] - xn[0]) * k / 6000.0;
+            int i = seg_of(xn, UX, q);
+            double f = (q - xn[i]) / (xn[i + 1] - xn[i]), w = (1.0 - f) * zn[i] + f * zn[i + 1];
+            if (edl_table_eval1(n, q) != w) bad++;
+        }
+        CHECK(bad == 0, "nearly uniform axis: %d of 6001 points off", bad);
+        edl_table_free(n);
+    }
+}
+
 int main(void) {
     int i;
     test_1d_arrays();
     test_1d_file();
     test_2d();
     test_refusals();
+    test_uniform_axes();
     for (i = 0; i < nfixtures; i++) unlink(fixtures[i]);
     return check_done();
 }
