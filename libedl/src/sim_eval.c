@@ -1,6 +1,7 @@
 /* sim_eval.c — evaluating the assembled system: inputs at t, the
  * right-hand side in dependency order, and the coloured FD Jacobian. */
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -177,12 +178,38 @@ static int run_group(edl_sim *s, const eval_group *gr, double t, const double *x
     return 0;
 }
 
+/* 1 when a value of v[0..n) is infinite or NaN: (bits & exponent) + 2^52
+ * has its top bit set exactly for those, so one pass of integer ANDs, adds
+ * and ORs (vectorised) tests a whole vector. */
+static int any_nonfinite(const double *v, int n) {
+    uint64_t acc = 0;
+    for (int i = 0; i < n; i++) {
+        uint64_t b;
+        memcpy(&b, v + i, sizeof b);
+        acc |= (b & UINT64_C(0x7ff0000000000000)) + UINT64_C(0x0010000000000000);
+    }
+    return (int)(acc >> 63);
+}
+
+/* Component c's non-finite derivatives recorded (the state found); 1 if any. */
+static int blame_nonfinite(edl_sim *s, int c, double t, const double *xdot) {
+    const double *xd = xdot + s->xoff[c];
+    int worst = 0;
+    if (any_nonfinite(xd, s->nx[c]))
+        for (int j = 0; j < s->nx[c]; j++)
+            if (!isfinite(xd[j])) {
+                record_fail(s, c, j, t, EDL_ERROR);
+                worst = 1;
+            }
+    return worst;
+}
+
 /* The derivatives of component c, its inputs gathered again (a component
  * evaluated in the first phase gathered them before the feedthrough
- * components that feed it had run): 0, 1 after a DISCARD or a non-finite
- * derivative (recorded, recoverable: a smaller step may avoid it), -1 on an
- * error. */
-static int run_derivatives(edl_sim *s, int c, double t, const double *x, double *xdot) {
+ * components that feed it had run): 0, 1 after a DISCARD (or, if check, a
+ * non-finite derivative; recorded, recoverable: a smaller step may avoid
+ * it), -1 on an error. */
+static int run_derivatives(edl_sim *s, int c, double t, const double *x, double *xdot, int check) {
     const edl_component_desc *d = s->inst[c].d;
     double *u = s->u[c];
     int worst = 0;
@@ -194,19 +221,7 @@ static int run_derivatives(edl_sim *s, int c, double t, const double *x, double 
         if (st > EDL_DISCARD) return -1;
         worst = 1;
     }
-    /* x * 0 is 0 for a finite x, NaN for an infinite or NaN one: one test
-     * for the component's derivatives, the state found only on a failure */
-    const double *xd = xdot + s->xoff[c];
-    const int nx = s->nx[c];
-    double probe = 0.0;
-    for (int j = 0; j < nx; j++) probe += xd[j] * 0.0;
-    if (probe != 0.0)
-        for (int j = 0; j < nx; j++)
-            if (!isfinite(xd[j])) {
-                record_fail(s, c, j, t, EDL_ERROR);
-                worst = 1;
-            }
-    return worst;
+    return check ? worst | blame_nonfinite(s, c, t, xdot) : worst;
 }
 
 int edl__outputs(edl_sim *s, double t, const double *x) {
@@ -226,10 +241,14 @@ int edl__rhs(edl_sim *s, double t, const double *x, double *xdot) {
     if (worst < 0) return -1;
     for (int k = 0; k < s->nnodes; k++) sum_node(&s->nodes[k]);
     for (int q = 0; q < s->nwith_states; q++) {
-        int w = run_derivatives(s, s->with_states[q], t, x, xdot);
+        int w = run_derivatives(s, s->with_states[q], t, x, xdot, 0);
         if (w < 0) return -1;
         worst |= w;
     }
+    /* every derivative finite: one test of the whole vector, the states
+     * found only on a failure */
+    if (any_nonfinite(xdot, s->n))
+        for (int q = 0; q < s->nwith_states; q++) worst |= blame_nonfinite(s, s->with_states[q], t, xdot);
     if (worst) s->st.discards++;
     return worst;
 }
@@ -253,7 +272,7 @@ static int rhs_colour(edl_sim *s, double t, const double *x, double *xdot, int c
     }
     for (int q = no[col]; q < no[col + 1]; q++) sum_node(&s->nodes[L[q]]);
     for (int q = dof[col]; q < dof[col + 1]; q++) {
-        int w = run_derivatives(s, L[q], t, x, xdot);
+        int w = run_derivatives(s, L[q], t, x, xdot, 1);
         if (w < 0) return -1;
         worst |= w;
     }
