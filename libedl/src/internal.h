@@ -8,9 +8,9 @@
 #include "edl/table.h"
 
 /* edl_medium_T_from_u with h, cp and R at that T into *props (may be NULL):
- * NASA7 from the mixture polynomial the Newton iterates were on (the piece
- * between T_mid values that holds T), which edl_medium_props evaluates
- * species by species (the same to rounding); LINEAR_CP as edl_medium_props.
+ * NASA7 from the mixture polynomial the iterates were on (the piece between
+ * T_mid values that holds T), the one edl_medium_props evaluates (the same
+ * to the bit); LINEAR_CP as edl_medium_props.
  * The host's gas_T_from_u. */
 double edl__medium_T_from_u_props(const edl_medium *m, double u, const double *X, double T_guess,
                                   edl_gas_props *props);

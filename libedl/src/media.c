@@ -357,7 +357,9 @@ struct edl_medium {
     double inv_M[EDL_NMAIN];     /* 1/M_i */
     double tmid[EDL_NMAIN];      /* distinct T_mid values, ascending */
     int ntmid;
-    double hR_tmid[EDL_NMAIN][EDL_NMAIN]; /* h_i/R_i [K] at tmid[j] per [j][i] (nasa_T_from_e) */
+    /* R_i a_i,k of the set species i uses on piece p, (tmid[p-1], tmid[p]]
+     * (p = ntmid: above the last T_mid), see mix_coef */
+    double pa[EDL_NMAIN + 1][EDL_NMAIN][7];
     /* LINEAR_CP tables (per unit mass) at the grid nodes; sl = cp slope of
      * the segment starting at the node */
     double cp[EDL_NMAIN][LIN_N], sl[EDL_NMAIN][LIN_N], h[EDL_NMAIN][LIN_N], s[EDL_NMAIN][LIN_N];
@@ -379,19 +381,36 @@ static double mix_R(const edl_medium *m, const double *Y) {
     return EDL_R_UNIVERSAL * r;
 }
 
-/* NASA7 mixture h and cp (either pointer may be NULL). */
-static void nasa_mix(const edl_medium *m, const double *Y, double T, double *h, double *cp) {
-    double hs = 0.0, cs = 0.0;
-    int i;
-    for (i = 0; i < EDL_NMAIN; i++) {
-        const nasa_species *s = &m->sp[i];
-        const double *a = nasa_coef(s, T);
-        double w = Y[i] * s->R;
-        hs += w * nasa_h_R(a, T);
-        cs += w * nasa_cp_R(a, T);
+/* Piece of T: (tmid[p-1], tmid[p]], p = ntmid above the last T_mid. */
+static int nasa_piece(const edl_medium *m, double T) {
+    int p = 0;
+    while (p < m->ntmid && T > m->tmid[p]) p++;
+    return p;
+}
+
+/* The mixture's NASA-7 coefficients c_k = sum_i Y_i R_i a_i,k (k < n <= 7)
+ * on piece p: there h, cp and s0 of the mixture are single polynomials
+ * (nasa_h_R, nasa_cp_R, nasa_s_R of c).  The k loop outside: the compiler
+ * pairs the k in SSE2 registers (the species loop outside, it vectorised
+ * over species, ~260 instructions of shuffles against ~70). */
+static void mix_coef(const edl_medium *m, const double *Y, int p, int n, double *restrict c) {
+    const double(*r)[7] = m->pa[p];
+    for (int k = 0; k < n; k++) {
+        double a = Y[0] * r[0][k];
+        for (int i = 1; i < EDL_NMAIN; i++) a += Y[i] * r[i][k];
+        c[k] = a;
     }
-    if (h) *h = hs;
-    if (cp) *cp = cs;
+}
+
+/* NASA7 mixture h and cp (either pointer may be NULL) from the mixture
+ * polynomial of T's piece, the one the inversions iterate on, so that their
+ * properties are these to the bit.  The fast truck's first 600 s: 114
+ * instructions a call (241 species by species). */
+static void nasa_mix(const edl_medium *m, const double *Y, double T, double *h, double *cp) {
+    double c[7];
+    mix_coef(m, Y, nasa_piece(m, T), 6, c);
+    if (h) *h = nasa_h_R(c, T);
+    if (cp) *cp = nasa_cp_R(c, T);
 }
 
 static double nasa_mix_s(const edl_medium *m, const double *Y, double T) {
@@ -477,8 +496,12 @@ edl_medium *edl_medium_create(const edl_species_data *d, edl_medium_kind kind, e
         m->tmid[j] = t;
         m->ntmid++;
     }
-    for (j = 0; j < m->ntmid; j++)
-        for (i = 0; i < EDL_NMAIN; i++) m->hR_tmid[j][i] = nasa_h_R(nasa_coef(&m->sp[i], m->tmid[j]), m->tmid[j]);
+    for (j = 0; j <= m->ntmid; j++)
+        for (i = 0; i < EDL_NMAIN; i++) {
+            const nasa_species *s = &m->sp[i];
+            const double *a = j == m->ntmid || s->T_mid < m->tmid[j] ? s->hi : s->lo;
+            for (k = 0; k < 7; k++) m->pa[j][i][k] = s->R * a[k];
+        }
     /* LINEAR_CP tables. */
     for (i = 0; i < EDL_NMAIN; i++) {
         const nasa_species *s = &m->sp[i];
@@ -620,36 +643,21 @@ static double lin_T_from_e(const edl_medium *m, double e, const double *Y, doubl
  * that T_from_h(h(T_mid)) = T_mid.  Inside a piece h is smooth.  The same
  * for u = h - R T (T from u, cv = cp - R > 0).
  */
-/* The mixture's NASA-7 coefficients sum_i Y_i R_i a_i,k (k = 0..6) on the
- * piece whose top is T_top (species with T_mid >= T_top on their low set):
- * there h, cp and s0 of the mixture are single polynomials (nasa_h_R,
- * nasa_cp_R, nasa_s_R of these coefficients), a fifth of nasa_mix's work an
- * evaluation. */
-static void nasa_mix_coef(const edl_medium *m, const double *Y, double T_top, double c[7]) {
-    for (int k = 0; k < 7; k++) c[k] = 0.0;
-    for (int i = 0; i < EDL_NMAIN; i++) {
-        const nasa_species *s = &m->sp[i];
-        const double *a = s->T_mid >= T_top ? s->lo : s->hi, w = Y[i] * s->R;
-        for (int k = 0; k < 7; k++) c[k] += w * a[k];
-    }
-}
-
 /* T with h(T) - Rs T = e (Rs = 0: T from h; Rs = R: T from u = h - R T);
- * c: the mixture polynomial the iterates stayed on. */
+ * c: the mixture polynomial of the piece the iterates stayed on. */
 static double nasa_T_from_e(const edl_medium *m, double e, const double *Y, double T, double Rs, double c[7]) {
     double lo = 0.0, hi = HUGE_VAL; /* bracket: e(lo) < e <= e(hi) */
     int hi_known = 0, j, it;
-    for (j = 0; j < m->ntmid; j++) {
-        double hm = 0.0; /* nasa_mix's h at tmid[j], the same operations on stored h_i/R_i */
-        for (int i = 0; i < EDL_NMAIN; i++) hm += Y[i] * m->sp[i].R * m->hR_tmid[j][i];
-        if (e <= hm - Rs * m->tmid[j]) {
+    for (j = 0; j < m->ntmid; j++) { /* the lowest piece whose top reaches e */
+        mix_coef(m, Y, j, 6, c);
+        if (e <= nasa_h_R(c, m->tmid[j]) - Rs * m->tmid[j]) { /* nasa_mix's h at tmid[j] */
             hi = m->tmid[j];
             break;
         }
         lo = m->tmid[j];
     }
+    if (j == m->ntmid) mix_coef(m, Y, j, 6, c); /* the iterates stay in (lo, hi]: one piece */
     if (!(T > lo && T <= hi)) T = hi < HUGE_VAL ? (lo > 0 ? 0.5 * (lo + hi) : hi) : 1.25 * lo;
-    nasa_mix_coef(m, Y, hi, c); /* the iterates stay in (lo, hi]: one piece */
     for (it = 0; it < NEWTON_MAXIT; it++) {
         double f = nasa_h_R(c, T) - Rs * T - e, cp = nasa_cp_R(c, T) - Rs, dT, Tn;
         if (f == 0) return T;
@@ -720,10 +728,9 @@ static void isen_eval(const edl_medium *m, const double *Y, double T, double c[]
         lin_mix(m, Y, T, NULL, cp, s0);
         return;
     }
-    int j = 0;
-    while (j < m->ntmid && T > m->tmid[j]) j++; /* piece j: (tmid[j-1], tmid[j]] */
+    int j = nasa_piece(m, T);
     if (!(made[j])) {
-        nasa_mix_coef(m, Y, j < m->ntmid ? m->tmid[j] : HUGE_VAL, c[j]);
+        mix_coef(m, Y, j, 7, c[j]);
         made[j] = 1;
     }
     *s0 = nasa_s_R(c[j], T);
