@@ -55,6 +55,7 @@ const char *const edl_species_symbol[EDL_NSPECIES] = {
 #define LIN_N 57              /* nodes: 200, 250, ..., 3000 K */
 #define NEWTON_RTOL 1e-12     /* relative T tolerance of the NASA7 inversion */
 #define NEWTON_MAXIT 200
+#define HALLEY_RTOL 1e-5      /* a Halley step dT this small is the last (below) */
 
 #define NAME_LEN 64
 
@@ -635,13 +636,22 @@ static double lin_T_from_e(const edl_medium *m, double e, const double *Y, doubl
 }
 
 /*
- * NASA7: Newton on h(T) - h = 0, safeguarded by bisection.  The two NASA sets
- * of a species do not join exactly at T_mid, so h(T) has tiny jumps there
- * (N2: -0.19 J/kg at 1000 K) and some h have two solutions within ~2e-4 K.
- * Following the "T_mid uses the low set" convention, the solution is sought
- * on the lowest piece (between consecutive T_mid) whose top reaches h, so
- * that T_from_h(h(T_mid)) = T_mid.  Inside a piece h is smooth.  The same
- * for u = h - R T (T from u, cv = cp - R > 0).
+ * NASA7: Halley's iteration on f = h(T) - h, safeguarded by bisection.  The
+ * two NASA sets of a species do not join exactly at T_mid, so h(T) has tiny
+ * jumps there (N2: -0.19 J/kg at 1000 K) and some h have two solutions
+ * within ~2e-4 K.  Following the "T_mid uses the low set" convention, the
+ * solution is sought on the lowest piece (between consecutive T_mid) whose
+ * top reaches h, so that T_from_h(h(T_mid)) = T_mid.  Inside a piece h is a
+ * polynomial, f' = cp and f'' = dcp/dT, and the step is
+ *   dT = -2 f f' / (2 f'^2 - f f'')
+ * (Newton's -f/f' where that would more than double it).  The error left by
+ * a step is about K dT^3 with K T^2 <= 0.16 for these media (150..3500 K, T
+ * from h and from u), so a step |dT| <= HALLEY_RTOL T leaves <= 1.6e-16 T,
+ * below the rounding of f, and is the last: converged to rounding as Newton
+ * to NEWTON_RTOL was (3.8e-15 at worst against bisection to adjacent
+ * doubles).  The fast truck's first 600 s: 2.0 evaluations a T from h (3.1
+ * with Newton), 2.4 a T from u (3.9; the volumes' guess is their initial
+ * T).  The same for u = h - R T (T from u, cv = cp - R > 0).
  */
 /* T with h(T) - Rs T = e (Rs = 0: T from h; Rs = R: T from u = h - R T);
  * c: the mixture polynomial of the piece the iterates stayed on. */
@@ -658,8 +668,14 @@ static double nasa_T_from_e(const edl_medium *m, double e, const double *Y, doub
     }
     if (j == m->ntmid) mix_coef(m, Y, j, 6, c); /* the iterates stay in (lo, hi]: one piece */
     if (!(T > lo && T <= hi)) T = hi < HUGE_VAL ? (lo > 0 ? 0.5 * (lo + hi) : hi) : 1.25 * lo;
+    /* f = h - Rs T - e with e in the constant term (the spread of T over
+     * guesses 7e-15 -> 5e-16), cp = f' = cp - Rs, g = f'' = dcp/dT */
+    const double b0 = c[5] - e, b1 = c[0] - Rs, b2 = c[1] / 2, b3 = c[2] / 3, b4 = c[3] / 4, b5 = c[4] / 5;
+    const double g2 = 2.0 * c[2], g3 = 3.0 * c[3], g4 = 4.0 * c[4];
     for (it = 0; it < NEWTON_MAXIT; it++) {
-        double f = nasa_h_R(c, T) - Rs * T - e, cp = nasa_cp_R(c, T) - Rs, dT, Tn;
+        double f = b0 + T * (b1 + T * (b2 + T * (b3 + T * (b4 + T * b5))));
+        double cp = b1 + T * (c[1] + T * (c[2] + T * (c[3] + T * c[4])));
+        double g = c[1] + T * (g2 + T * (g3 + T * g4)), den = 2.0 * cp * cp - f * g, dT, Tn;
         if (f == 0) return T;
         if (f > 0) {
             hi = T;
@@ -667,8 +683,8 @@ static double nasa_T_from_e(const edl_medium *m, double e, const double *Y, doub
         } else {
             lo = T;
         }
-        dT = -f / cp;
-        if (cp > 0 && fabs(dT) <= NEWTON_RTOL * T) return T + dT;
+        dT = den > cp * cp ? -2.0 * f * cp / den : -f / cp;
+        if (cp > 0 && fabs(dT) <= HALLEY_RTOL * T) return T + dT;
         Tn = T + dT;
         if (!(cp > 0) || !(Tn > lo && Tn < hi)) {
             if (hi < HUGE_VAL && !hi_known && Tn >= hi) Tn = hi; /* try the piece's top */

@@ -281,6 +281,56 @@ static void test_T_from_u(const edl_medium *m, const double *X, const char *what
     printf("info: %s T_from_u round trip 150..3500 K: max rel error %.2e\n", what, emax);
 }
 
+/* The root of F(T) = h(T) - Rs T - e between lo and hi (F(lo) < 0 <= F(hi)) by
+ * bisection to adjacent doubles, h by edl_medium_h: the reference of the
+ * inversions, independent of their iteration. */
+static double bisect_T_from_e(const edl_medium *m, const double *X, double e, double Rs, double lo, double hi) {
+    for (;;) {
+        double mid = 0.5 * (lo + hi);
+        if (!(mid > lo && mid < hi)) break;
+        if (edl_medium_h(m, mid, X) - Rs * mid - e < 0) lo = mid;
+        else hi = mid;
+    }
+    return fabs(edl_medium_h(m, lo, X) - Rs * lo - e) < fabs(edl_medium_h(m, hi, X) - Rs * hi - e) ? lo : hi;
+}
+
+/* NASA7 T from h and from u converged to rounding, whatever the guess: against
+ * bisection to adjacent doubles (a last step taken too early would show
+ * here: the iteration stops on the size of its step), and the same T from
+ * near and far guesses ("a function of (u, X) only"), 150..3500 K, on both
+ * sides of T_mid, for air, exhausts and a pure species. */
+static void test_T_from_e_converged(const edl_medium *m) {
+    double Xs[4][EDL_NSPECIES], emax = 0.0, smax = 0.0;
+    const double y_n2[EDL_NMAIN] = {1, 0, 0, 0, 0};
+    edl_preset_air(Xs[0]);
+    edl_preset_exhaust(1.0, 1.8, Xs[1]);
+    edl_preset_exhaust(3.0, 1.8, Xs[2]);
+    edl_mole_to_mass(y_n2, Xs[3]);
+    for (int x = 0; x < 4; x++) {
+        const double *X = Xs[x];
+        double R = edl_medium_R(m, X);
+        for (double T = 150.0; T <= 3500.0; T += 0.83) {
+            if (fabs(T - 1000.0) < 0.01) continue; /* two solutions within 2e-4 K: test_T_mid */
+            for (int w = 0; w < 2; w++) {
+                const double Rs = w ? R : 0.0, e = edl_medium_h(m, T, X) - Rs * T;
+                const double guesses[] = {0.0, 300.0, 900.0, 1500.0, 3000.0, T * 1.0001, T * (1 - 2e-6)};
+                double lo = T < 1000.0 ? 0.8 * T : fmax(0.8 * T, 1000.0 + 1e-9);
+                double Tb = bisect_T_from_e(m, X, e, Rs, lo, T < 1000.0 ? fmin(1.2 * T, 1000.0) : 1.2 * T), T0 = NAN;
+                for (int g = 0; g < 7; g++) {
+                    double Tn = w ? edl_medium_T_from_u(m, e, X, guesses[g]) : edl_medium_T_from_h(m, e, X, guesses[g]);
+                    double er = rel_err(Tn, Tb, 0), sp = g ? rel_err(Tn, T0, 0) : 0.0;
+                    if (!g) T0 = Tn;
+                    CHECK(er <= 2e-14 && sp <= 2e-15, "NASA7 X%d: T_from_%s(%g K, guess %g) = %.17g, bisection %.17g, "
+                          "guess 0: %.17g", x, w ? "u" : "h", T, guesses[g], Tn, Tb, T0);
+                    emax = fmax(emax, er);
+                    smax = fmax(smax, sp);
+                }
+            }
+        }
+    }
+    printf("info: NASA7 T_from_h/u 150..3500 K: max rel error %.2e against bisection, %.2e between guesses\n", emax, smax);
+}
+
 /* The host's T(u) with the properties there (a volume's hot path): the same
  * T as edl_medium_T_from_u, and h, cp, R those of edl_medium_props at it
  * (NASA7: from the mixture polynomial T was solved on, so h - R T = u). */
@@ -488,6 +538,7 @@ int main(void) {
     test_T_from_u(nasa, Xexh, "NASA7 exhaust");
     test_T_from_u(lin, Xair, "LINEAR_CP air");
     test_T_from_u(lin, Xexh, "LINEAR_CP exhaust");
+    test_T_from_e_converged(nasa);
     test_T_from_u_props(nasa, Xair, "NASA7 air");
     test_T_from_u_props(nasa, Xexh, "NASA7 exhaust");
     test_T_from_u_props(lin, Xexh, "LINEAR_CP exhaust");

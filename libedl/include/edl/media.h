@@ -62,11 +62,11 @@ double edl_medium_h(const edl_medium *m, double T, const double *X);
 double edl_medium_s(const edl_medium *m, double T, double p, const double *X);
 /* One call for h, cp and R (the hot path). */
 void edl_medium_props(const edl_medium *m, double T, const double *X, edl_gas_props *out);
-/* Temperature with h(T, X) = h.  LINEAR_CP: explicit.  NASA7: Newton from
- * T_guess (<= 0: 600 K), converged to 1e-12 relative. */
+/* Temperature with h(T, X) = h.  LINEAR_CP: explicit.  NASA7: Halley's
+ * iteration from T_guess (<= 0: 600 K), converged to 1e-12 relative. */
 double edl_medium_T_from_h(const edl_medium *m, double h, const double *X, double T_guess);
 /* Temperature with u(T, X) = h(T, X) - R T = u (specific internal energy, the
- * state of a gas volume); as T_from_h (LINEAR_CP explicit, NASA7 Newton). */
+ * state of a gas volume); as T_from_h (LINEAR_CP explicit, NASA7 iterated). */
 double edl_medium_T_from_u(const edl_medium *m, double u, const double *X, double T_guess);
 /* End temperature of an isentropic change of state at fixed X from T_1 by
  * the pressure ratio pi = p_2/p_1: s(T, p_2, X) = s(T_1, p_1, X), converged
