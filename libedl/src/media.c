@@ -731,48 +731,118 @@ double edl_medium_T_from_u(const edl_medium *m, double u, const double *X, doubl
 }
 
 /*
- * Isentropic end temperature at fixed composition: s0(T) = s0(T_1) + R ln pi
- * (s = s0(T) - R ln(p/p0) - R sum x ln x; the mixing term cancels at fixed
- * X).  Newton on ds0/dT = cp/T from the constant-cp guess T_1 pi^(R/cp).
- * NASA7: on the mixture's polynomial of the iterate's piece (between T_mid
- * values), made once per piece (a piece's s0 and cp are single polynomials);
- * one log an iteration where s(T, p, X) took six.  isen_eval: s0 and cp at
- * T, the piece's coefficients cached in c (made[j] once built).
+ * Isentropic end temperature at fixed composition: s0(T) = s0(T_1) + g, g =
+ * R ln pi (s = s0(T) - R ln(p/p0) - R sum x ln x; the mixing term cancels at
+ * fixed X).
+ * NASA7: in x = ln T on the mixture's polynomial of the iterate's piece
+ * (made once per piece), where s0 = a0 x + P(T) + a6 is nearly linear:
+ * ds0/dx = cp, d2s0/dx2 = T dcp/dT.  Halley's steps in x,
+ *   dx = -2 f cp / (2 cp^2 - f T dcp/dT),  f = s0(x) - s0(x_1) - g,
+ * the first from T_1 (f = -g; its Newton step is the constant-cp guess T_1
+ * pi^(R/cp), off by ~1e-3 where this one is off by 1e-4..1e-7), each moving
+ * T by exp(dx).  x - x_1 is the sum of the steps, so on T_1's piece f = a0
+ * (x - x_1) + P(T) - P(T_1) - g takes no log (ln T_1 only on another piece).
+ * The error left by a step is about K dx^3, |K| <= 0.09 for these media
+ * (150..3500 K), so a step |dx| <= HALLEY_RTOL that stays on its piece is
+ * the last, T e^dx by its cubic: 1.0e-15 at worst against a 40-digit
+ * solution (Newton on s: 2.6e-15).  Where s0 jumps up over the target at a
+ * T_mid (the sets do not join: air by 4e-4 J/(kg K) at 1000 K, a 5e-4 K
+ * window) the steps cross it back and forth: that T_mid, the least T with
+ * s0 >= target (Newton ended there in NaN).  The fast truck's first 600 s:
+ * 1.3 evaluations after T_1's, one log and 1.3 exp a call (2.9, 4.9 logs and
+ * a pow with Newton in T); 997 -> 585 instructions a call.
+ * LINEAR_CP (cp kinks at the nodes): Newton in T to NEWTON_RTOL from T_1
+ * pi^(R/cp(T_1)).
  */
-static void isen_eval(const edl_medium *m, const double *Y, double T, double c[][7], int *made, double *s0, double *cp) {
-    if (m->kind == EDL_MEDIUM_LINEAR_CP) {
-        lin_mix(m, Y, T, NULL, cp, s0);
-        return;
+/* f = s0(T) - s0(T_1) - g on coefficients a, X = ln T - x_1 (a1: T_1's) */
+static double isen_f(const double *a, const double *a1, double T, double X, double x_1, double P1, double g) {
+    double f = a[0] * X + (T * (a[1] + T * (a[2] / 2 + T * (a[3] / 3 + T * a[4] / 4))) + a[6]) - P1 - g;
+    return a == a1 ? f : f + (a[0] - a1[0]) * x_1;
+}
+
+static double nasa_T_isentropic(const edl_medium *m, const double *Y, double T_1, double g, double c[][7], int *jr) {
+    int made[EDL_NMAIN + 1] = {0}, j1 = nasa_piece(m, T_1), j, jp = -1;
+    mix_coef(m, Y, j1, 7, c[j1]);
+    made[j1] = 1;
+    const double *a = c[j1];
+    double cp = nasa_cp_R(a, T_1), dcp = a[1] + T_1 * (2.0 * a[2] + T_1 * (3.0 * a[3] + T_1 * 4.0 * a[4]));
+    double P1 = T_1 * (a[1] + T_1 * (a[2] / 2 + T_1 * (a[3] / 3 + T_1 * a[4] / 4))) + a[6]; /* s0(T_1) - a0 x_1 */
+    double den = 2.0 * cp * cp + g * T_1 * dcp, x_1 = NAN;
+    double X = den > cp * cp ? 2.0 * g * cp / den : g / cp, T = T_1 * exp(X); /* X = x - x_1 */
+    j = nasa_piece(m, T);
+    for (int it = 0; it < 50; it++) {
+        if (!(made[j])) {
+            mix_coef(m, Y, j, 7, c[j]);
+            made[j] = 1;
+        }
+        a = c[j];
+        if (j != j1 && x_1 != x_1) x_1 = log(T_1);
+        double f = isen_f(a, c[j1], T, X, x_1, P1, g), dx, Tn;
+        cp = nasa_cp_R(a, T);
+        dcp = a[1] + T * (2.0 * a[2] + T * (3.0 * a[3] + T * 4.0 * a[4]));
+        den = 2.0 * cp * cp - f * T * dcp;
+        dx = den > cp * cp ? -2.0 * f * cp / den : -f / cp;
+        int jn;
+        if (fabs(dx) <= HALLEY_RTOL) {
+            Tn = T + T * (dx * (1.0 + dx * (0.5 + dx / 6.0)));
+            if ((jn = nasa_piece(m, Tn)) == j) {
+                *jr = j;
+                return Tn;
+            }
+        } else {
+            if (dx < -0.69) dx = -0.69; /* at most halves T */
+            Tn = T * exp(dx);
+            jn = nasa_piece(m, Tn);
+        }
+        X += dx;
+        if (jn != j && jn == jp && abs(jn - j) == 1) { /* back across the T_mid b the last step crossed */
+            int l = j < jn ? j : jn;
+            double b = m->tmid[l], Xb = log(b / T_1);
+            if (x_1 != x_1) x_1 = log(T_1);
+            double tol = 1e-14 * cp; /* the rounding of f: b is the root to 1e-14 */
+            if (isen_f(c[l], c[j1], b, Xb, x_1, P1, g) <= tol && isen_f(c[l + 1], c[j1], b, Xb, x_1, P1, g) >= -tol) {
+                *jr = l; /* s0 jumps over the target at b (the sets do not join): the least T above it */
+                return b;
+            }
+        }
+        if (jn != j) jp = j;
+        T = Tn;
+        j = jn;
     }
-    int j = nasa_piece(m, T);
-    if (!(made[j])) {
-        mix_coef(m, Y, j, 7, c[j]);
-        made[j] = 1;
+    return NAN;
+}
+
+static double lin_T_isentropic(const edl_medium *m, const double *Y, double T_1, double g) {
+    double s0, cp;
+    lin_mix(m, Y, T_1, NULL, &cp, &s0);
+    double s_target = s0 + g, T = T_1 * exp(g / cp);
+    for (int it = 0; it < 50; it++) {
+        lin_mix(m, Y, T, NULL, &cp, &s0);
+        double dT = -(s0 - s_target) * T / cp;
+        if (fabs(dT) <= NEWTON_RTOL * T) return T + dT;
+        T = T + dT > 0.5 * T ? T + dT : 0.5 * T; /* stays positive */
     }
-    *s0 = nasa_s_R(c[j], T);
-    *cp = nasa_cp_R(c[j], T);
+    return NAN;
 }
 
 double edl_medium_T_isentropic(const edl_medium *m, double T_1, double pi, const double *X, edl_gas_props *props) {
-    double Y[EDL_NMAIN], c[EDL_NMAIN + 1][7], s0, cp;
-    int made[EDL_NMAIN + 1] = {0};
+    double Y[EDL_NMAIN], c[EDL_NMAIN + 1][7], T;
+    int j = 0;
     main_fractions(X, Y);
     if (!(T_1 > 0) || !(pi > 0) || !(Y[0] == Y[0])) return NAN;
-    double R = mix_R(m, Y);
-    isen_eval(m, Y, T_1, c, made, &s0, &cp);
-    double s_target = s0 + R * log(pi), T = T_1 * pow(pi, R / cp), Tr = NAN;
-    for (int it = 0; it < 50 && Tr != Tr; it++) {
-        isen_eval(m, Y, T, c, made, &s0, &cp);
-        double dT = -(s0 - s_target) * T / cp;
-        if (fabs(dT) <= NEWTON_RTOL * T) Tr = T + dT;
-        else T = T + dT > 0.5 * T ? T + dT : 0.5 * T; /* stays positive */
-    }
-    if (props && Tr == Tr) {
-        if (m->kind == EDL_MEDIUM_LINEAR_CP) lin_mix(m, Y, Tr, &props->h, &props->cp, NULL);
-        else nasa_mix(m, Y, Tr, &props->h, &props->cp);
+    double R = mix_R(m, Y), g = R * log(pi);
+    if (m->kind == EDL_MEDIUM_LINEAR_CP) T = lin_T_isentropic(m, Y, T_1, g);
+    else T = nasa_T_isentropic(m, Y, T_1, g, c, &j);
+    if (props && T == T) {
+        if (m->kind == EDL_MEDIUM_LINEAR_CP) {
+            lin_mix(m, Y, T, &props->h, &props->cp, NULL);
+        } else { /* T is on piece j: nasa_mix's polynomial */
+            props->h = nasa_h_R(c[j], T);
+            props->cp = nasa_cp_R(c[j], T);
+        }
         props->R = R;
     }
-    return Tr;
+    return T;
 }
 
 /* ---- presets ----------------------------------------------------------------------- */

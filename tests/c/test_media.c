@@ -384,6 +384,65 @@ static void test_T_isentropic(const edl_medium *m, const double *X, const char *
     printf("info: %s T_isentropic: max |s(T_is, p_2) - s(T_1, p_1)| %.2e J/(kg K)\n", what, emax);
 }
 
+/* NASA7 T_isentropic converged to rounding: against bisection to adjacent
+ * doubles on s(T, p_2) - s(T_1, p_1) by edl_medium_s (species by species,
+ * six logs: independent of the iteration on the mixture polynomial), four
+ * compositions, T_1 200..2500 K, pi 0.05..15; end temperatures near T_mid =
+ * 1000 K reached from either side (the iteration changes piece there); and
+ * targets in the gap where air's s0 jumps up at T_mid (the sets do not
+ * join: no T has that s0, the least T above it is T_mid). */
+static void test_T_isentropic_converged(const edl_medium *m) {
+    double Xs[4][EDL_NSPECIES], emax = 0.0;
+    const double pis[] = {0.05, 0.2, 0.5, 0.9, 0.999, 1.0, 1.001, 1.1, 1.7, 2.6, 4.0, 15.0};
+    const double y_o2[EDL_NMAIN] = {0, 1, 0, 0, 0};
+    edl_preset_air(Xs[0]);
+    edl_preset_exhaust(1.0, 1.8, Xs[1]);
+    edl_preset_exhaust(3.0, 1.8, Xs[2]);
+    edl_mole_to_mass(y_o2, Xs[3]);
+    for (int x = 0; x < 4; x++) {
+        const double *X = Xs[x], R = edl_medium_R(m, X), p1 = 1.5e5;
+        for (double T1 = 200.0; T1 <= 2500.0; T1 += 23.3)
+            for (int k = 0; k < 12; k++) {
+                double T = edl_medium_T_isentropic(m, T1, pis[k], X, NULL), s1 = edl_medium_s(m, T1, p1, X);
+                double lo = 0.98 * T, hi = 1.02 * T, p2 = pis[k] * p1;
+                CHECK(edl_medium_s(m, lo, p2, X) < s1 && edl_medium_s(m, hi, p2, X) > s1, "X%d: T_isentropic(%g K, pi %g) = %g: "
+                      "no bracket", x, T1, pis[k], T);
+                for (;;) {
+                    double mid = 0.5 * (lo + hi);
+                    if (!(mid > lo && mid < hi)) break;
+                    if (edl_medium_s(m, mid, p2, X) < s1) lo = mid;
+                    else hi = mid;
+                }
+                double Tb = fabs(edl_medium_s(m, lo, p2, X) - s1) < fabs(edl_medium_s(m, hi, p2, X) - s1) ? lo : hi;
+                CHECK(rel_err(T, Tb, 0) <= 3e-14, "NASA7 X%d: T_isentropic(%g K, pi %g) = %.17g, bisection %.17g", x, T1, pis[k],
+                      T, Tb);
+                emax = fmax(emax, rel_err(T, Tb, 0));
+            }
+        /* T_end near T_mid, from below and above, pi from s itself */
+        const double dT[] = {-3.0, -0.1, -1e-3, -2e-5, 2e-5, 1e-3, 0.1, 3.0}, T1s[] = {400.0, 950.0, 1050.0, 2000.0};
+        for (int a = 0; a < 4; a++)
+            for (int b = 0; b < 8; b++) {
+                double Te = 1000.0 + dT[b], pi = exp((edl_medium_s(m, Te, EDL_P0, X) - edl_medium_s(m, T1s[a], EDL_P0, X)) / R);
+                double T = edl_medium_T_isentropic(m, T1s[a], pi, X, NULL);
+                CHECK(rel_err(T, Te, 0) <= 3e-14, "NASA7 X%d: T_isentropic(%g K, pi %.17g) = %.17g, expected %.17g", x, T1s[a], pi,
+                      T, Te);
+            }
+    }
+    /* air: s0 jumps up by ~4e-4 J/(kg K) at T_mid; targets in the gap */
+    const double *X = Xs[0], R = edl_medium_R(m, X);
+    double sL = edl_medium_s(m, 1000.0, EDL_P0, X), sH = edl_medium_s(m, nextafter(1000.0, 2000.0), EDL_P0, X);
+    CHECK(sH - sL > 1e-4, "air's s0 jump at T_mid %.3g J/(kg K) (the gap test needs one)", sH - sL);
+    for (double w = 0.0; w <= 1.0; w += 0.125)
+        for (int a = 0; a < 2; a++) {
+            double T1 = a ? 1600.0 : 500.0, pi = exp((sL + w * (sH - sL) - edl_medium_s(m, T1, EDL_P0, X)) / R);
+            edl_gas_props g;
+            double T = edl_medium_T_isentropic(m, T1, pi, X, &g);
+            CHECK(T == 1000.0 && g.h == edl_medium_h(m, 1000.0, X), "NASA7 air: T_isentropic(%g K) into the s0 gap at T_mid "
+                  "(%.3f of it): %.17g", T1, w, T);
+        }
+    printf("info: NASA7 T_isentropic: max rel error %.2e against bisection on s(T, p, X)\n", emax);
+}
+
 static void test_T_mid(const edl_medium *m) {
     double X[EDL_NSPECIES] = {1, 0, 0, 0, 0, 0, 0, 0, 0};
     const double T[] = {1000.0, 999.9999, 999.99, 1000.001, 1000.01};
@@ -544,6 +603,7 @@ int main(void) {
     test_T_from_u_props(lin, Xexh, "LINEAR_CP exhaust");
     test_T_isentropic(nasa, Xair, "NASA7 air");
     test_T_isentropic(nasa, Xexh, "NASA7 exhaust");
+    test_T_isentropic_converged(nasa);
     test_T_isentropic(lin, Xair, "LINEAR_CP air");
     test_T_isentropic(lin, Xexh, "LINEAR_CP exhaust");
     test_T_mid(nasa);

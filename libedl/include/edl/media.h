@@ -70,8 +70,10 @@ double edl_medium_T_from_h(const edl_medium *m, double h, const double *X, doubl
 double edl_medium_T_from_u(const edl_medium *m, double u, const double *X, double T_guess);
 /* End temperature of an isentropic change of state at fixed X from T_1 by
  * the pressure ratio pi = p_2/p_1: s(T, p_2, X) = s(T_1, p_1, X), converged
- * to 1e-12 relative; the properties there into *props (may be NULL).  NaN
- * when it does not converge or T_1, pi are not positive. */
+ * to 1e-12 relative (NASA7: where s jumps over s(T_1, p_1, X) at a T_mid,
+ * the NASA sets not joining there, that T_mid); the properties there into
+ * *props (may be NULL).  NaN when it does not converge or T_1, pi are not
+ * positive. */
 double edl_medium_T_isentropic(const edl_medium *m, double T_1, double pi, const double *X, edl_gas_props *props);
 
 /* Presets.  Air: dry air by mole N2 .7808, O2 .2095, Ar .0093, CO2 .0004.
