@@ -222,7 +222,7 @@ static edl_status outputs(void *self, const edl_eval *ev) {
         if (host->output_wanted(s->ctx, Y_T_E)) { /* a T(h) inversion: only when read */
             T_e = host->gas_T_from_h(s->ctx, h_exh, X_exh, 800.0);
             if (!(T_e > 0.0)) return EDL_DISCARD;
-        } else if (!isfinite(h_exh)) return EDL_DISCARD;
+        } else if (!isfinite(h_exh)) return EDL_DISCARD; /* (the exhaust volume's T(u) refuses what it cannot hold) */
     }
     double Q_block = n * (E_in - (a + b_b) * h_exh);
 
