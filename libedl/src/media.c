@@ -598,8 +598,12 @@ void edl_medium_props(const edl_medium *m, double T, const double *X, edl_gas_pr
     out->R = mix_R(m, Y);
 }
 
-/* LINEAR_CP: locate the segment by the mixture h at the nodes (bisection
- * over the nodes; h increases with T since cp > 0), then the quadratic. */
+/* LINEAR_CP: locate the segment by the mixture h at the nodes (h increases
+ * with T since cp > 0), then the quadratic.  The segment is guessed from
+ * the straight line between the end nodes' e (cp varies by a third over the
+ * grid, so the guess is a few nodes off) and walked to the segment holding
+ * e: the one bisection over the nodes finds, with about 5 node sums where
+ * bisection took 8 (truck13l, linear cp, first 600 s of the WHTC). */
 /* T with h(T) - Rs T = e (Rs = 0: T from h; Rs = R: T from u = h - R T);
  * cp - Rs > 0, so e(T) is increasing. */
 static double lin_T_from_e(const edl_medium *m, double e, const double *Y, double Rs) {
@@ -612,16 +616,17 @@ static double lin_T_from_e(const edl_medium *m, double e, const double *Y, doubl
         for (i = 0; i < EDL_NMAIN; i++) c0 += Y[i] * m->cp[i][0];
         return LIN_T0 + (e - E) / (c0 - Rs);
     }
-    E = NODE_E(LIN_N - 1);
-    if (e >= E) { /* above the grid: constant cp */
+    double E_top = NODE_E(LIN_N - 1);
+    if (e >= E_top) { /* above the grid: constant cp */
         for (i = 0; i < EDL_NMAIN; i++) c0 += Y[i] * m->cp[i][LIN_N - 1];
-        return Tmax + (e - E) / (c0 - Rs);
+        return Tmax + (e - E_top) / (c0 - Rs);
     }
-    while (hi - lo > 1) { /* invariant: e(node lo) <= e < e(node hi) */
-        int mid = (lo + hi) / 2;
-        if (NODE_E(mid) <= e) lo = mid;
-        else hi = mid;
-    }
+    /* E <= e < E_top: the guess lies in [0, LIN_N - 2]; then lo with
+     * e(node lo) <= e < e(node lo + 1) */
+    lo = (int)((e - E) / (E_top - E) * (LIN_N - 1));
+    if (lo > LIN_N - 2) lo = LIN_N - 2;
+    while (lo > 0 && NODE_E(lo) > e) lo--; /* (e convex in T where cp rises, as for the shipped species: the guess is at or below) */
+    while (lo < hi - 1 && NODE_E(lo + 1) <= e) lo++;
     for (i = 0; i < EDL_NMAIN; i++) {
         c0 += Y[i] * m->cp[i][lo];
         c1 += Y[i] * m->sl[i][lo];
