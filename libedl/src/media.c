@@ -85,6 +85,14 @@ static double nasa_cp_R(const double *a, double T) {
 static double nasa_h_R(const double *a, double T) {
     return a[5] + T * (a[0] + T * (a[1] / 2 + T * (a[2] / 3 + T * (a[3] / 4 + T * a[4] / 5))));
 }
+/* d(cp/R)/dT and s0/R without its a0 ln T term (the isentropic iteration's
+ * ln T is the sum of its steps) */
+static double nasa_dcp_R(const double *a, double T) {
+    return a[1] + T * (2.0 * a[2] + T * (3.0 * a[3] + T * 4.0 * a[4]));
+}
+static double nasa_s_poly_R(const double *a, double T) {
+    return T * (a[1] + T * (a[2] / 2 + T * (a[3] / 3 + T * a[4] / 4))) + a[6];
+}
 static double nasa_s_R(const double *a, double T) {
     return a[0] * log(T) + T * (a[1] + T * (a[2] / 2 + T * (a[3] / 3 + T * a[4] / 4))) + a[6];
 }
@@ -761,7 +769,7 @@ double edl_medium_T_from_u(const edl_medium *m, double u, const double *X, doubl
  */
 /* f = s0(T) - s0(T_1) - g on coefficients a, X = ln T - x_1 (a1: T_1's) */
 static double isen_f(const double *a, const double *a1, double T, double X, double x_1, double P1, double g) {
-    double f = a[0] * X + (T * (a[1] + T * (a[2] / 2 + T * (a[3] / 3 + T * a[4] / 4))) + a[6]) - P1 - g;
+    double f = a[0] * X + nasa_s_poly_R(a, T) - P1 - g;
     return a == a1 ? f : f + (a[0] - a1[0]) * x_1;
 }
 
@@ -770,8 +778,8 @@ static double nasa_T_isentropic(const edl_medium *m, const double *Y, double T_1
     mix_coef(m, Y, j1, 7, c[j1]);
     made[j1] = 1;
     const double *a = c[j1];
-    double cp = nasa_cp_R(a, T_1), dcp = a[1] + T_1 * (2.0 * a[2] + T_1 * (3.0 * a[3] + T_1 * 4.0 * a[4]));
-    double P1 = T_1 * (a[1] + T_1 * (a[2] / 2 + T_1 * (a[3] / 3 + T_1 * a[4] / 4))) + a[6]; /* s0(T_1) - a0 x_1 */
+    double cp = nasa_cp_R(a, T_1), dcp = nasa_dcp_R(a, T_1);
+    double P1 = nasa_s_poly_R(a, T_1); /* s0(T_1) - a0 x_1 */
     double den = 2.0 * cp * cp + g * T_1 * dcp, x_1 = NAN;
     double X = den > cp * cp ? 2.0 * g * cp / den : g / cp, T = T_1 * exp(X); /* X = x - x_1 */
     j = nasa_piece(m, T);
@@ -784,7 +792,7 @@ static double nasa_T_isentropic(const edl_medium *m, const double *Y, double T_1
         if (j != j1 && x_1 != x_1) x_1 = log(T_1);
         double f = isen_f(a, c[j1], T, X, x_1, P1, g), dx, Tn;
         cp = nasa_cp_R(a, T);
-        dcp = a[1] + T * (2.0 * a[2] + T * (3.0 * a[3] + T * 4.0 * a[4]));
+        dcp = nasa_dcp_R(a, T);
         den = 2.0 * cp * cp - f * T * dcp;
         dx = den > cp * cp ? -2.0 * f * cp / den : -f / cp;
         int jn;

@@ -443,11 +443,15 @@ const double *edl_sim_nominal(const edl_sim *s) { return s->nominal; }
 double edl_sim_time(const edl_sim *s) { return s->t; }
 double edl_sim_get_input(const edl_sim *s, int i) { return s->in_val[i]; }
 
-const double *edl_sim_outputs(edl_sim *s) {
+void edl__report_eval(edl_sim *s, double t, const double *x, double *xdot) {
     s->reporting = 1; /* every output, those no input reads too (output_wanted) */
-    edl__rhs(s, s->t, s->x, s->xdot);
+    edl__rhs(s, t, x, xdot);
     s->reporting = 0;
     s->st.rhs_evals--; /* output evaluation is not a solver RHS evaluation */
+}
+
+const double *edl_sim_outputs(edl_sim *s) {
+    edl__report_eval(s, s->t, s->x, s->xdot);
     for (int i = 0; i < s->m->noutputs; i++) s->out_val[i] = *s->out_src[i];
     return s->out_val;
 }

@@ -174,6 +174,9 @@ size_t edl__written_count(const edl_sim *s, int c);
 #define EDL_FD_REL 1e-10
 #define EDL_FD_REL_SQRT_EPS 1.4901161193847656e-08
 int edl__jac_fd(edl_sim *s, double t, const double *x, const double *f0, double *vals);
+/* An evaluation that reports: the right-hand side at (t, x) into xdot with
+ * every output computed (output_wanted), not counted as a solver RHS. */
+void edl__report_eval(edl_sim *s, double t, const double *x, double *xdot);
 /* The columns of the colours list[0..count-1] (distinct; runs of
  * consecutive colours cost least) into vals, the other entries left as they
  * are.  The port buffers must hold the base point: the caller has just

@@ -670,10 +670,7 @@ static int emit_rows_upto(edl_sim *s, double t_reached, out_ctl *oc, N_Vector tm
         if (s->cvode && s->o.fixed_step <= 0 && tout < s->t) {
             if (CVodeGetDky(s->cvode, tout, 0, tmp)) memcpy(xs, s->x, s->n * sizeof(double));
         } else memcpy(xs, s->x, s->n * sizeof(double));
-        s->reporting = 1; /* every output, those no input reads too (output_wanted) */
-        edl__rhs(s, tout, xs, s->tmp2);
-        s->reporting = 0;
-        s->st.rhs_evals--;
+        edl__report_eval(s, tout, xs, s->tmp2);
         for (int i = 0; i < s->m->noutputs; i++)
             s->out_val[i] = s->m->outputs[i].kind == REF_STATE
                                 ? xs[s->xoff[s->m->outputs[i].comp] + s->m->outputs[i].index]

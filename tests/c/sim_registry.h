@@ -26,6 +26,18 @@ static inline edl_sim *sim_test_create(const edl_model *m, edl_log *log) {
     return edl_sim_create(m, &o, log);
 }
 
+/* A simulation of m with the options o, bound to the cycle c (may be NULL)
+ * and initialised at t0; NULL when refused or not initialised (logged). */
+static inline edl_sim *sim_test_start(const edl_model *m, const edl_sim_options *o, const edl_csv *c, double t0,
+                                      edl_log *log) {
+    edl_sim *s = edl_sim_create(m, o, log);
+    if (s && ((c && edl_sim_bind_cycle(s, c)) || edl_sim_initialize(s, t0))) {
+        edl_sim_free(s);
+        s = NULL;
+    }
+    return s;
+}
+
 /* The counter a test plugin exports (a long named symbol in
  * build/test-plugins/<plugin>.so, loaded by the registry already); *so the
  * handle to dlclose (NULL when not loaded), NULL when not found. */

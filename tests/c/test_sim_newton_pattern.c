@@ -38,12 +38,7 @@ static edl_sim *start(const edl_model *m, edl_log *log, edl_trace_coupling tc, d
     o.init = EDL_INIT_GIVEN;
     o.trace_coupling = tc;
     o.fixed_step = h;
-    edl_sim *s = edl_sim_create(m, &o, log);
-    if (s && edl_sim_initialize(s, 0.0)) {
-        edl_sim_free(s);
-        s = NULL;
-    }
-    return s;
+    return sim_test_start(m, &o, NULL, 0.0, log);
 }
 
 /* NLATE components l<k> with t_on = 0.1 k s */

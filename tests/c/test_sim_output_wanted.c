@@ -52,12 +52,7 @@ static edl_sim *start(edl_model *m, edl_log *log) {
     edl_sim_options_default(&o);
     o.rtol = o.atol = 1e-9;
     o.init = EDL_INIT_GIVEN;
-    edl_sim *s = edl_sim_create(m, &o, log);
-    if (s && edl_sim_initialize(s, 0.0)) {
-        edl_sim_free(s);
-        s = NULL;
-    }
-    return s;
+    return sim_test_start(m, &o, NULL, 0.0, log);
 }
 
 int main(void) {

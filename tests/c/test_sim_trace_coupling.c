@@ -72,12 +72,7 @@ static edl_sim *start(edl_model *m, const edl_csv *c, edl_log *log, edl_trace_co
     o.rtol = o.atol = tol;
     o.trace_coupling = tc;
     o.fixed_step = h;
-    edl_sim *s = edl_sim_create(m, &o, log);
-    if (s && (edl_sim_bind_cycle(s, c) || edl_sim_initialize(s, edl_csv_col(c, 0)[0]))) {
-        edl_sim_free(s);
-        s = NULL;
-    }
-    return s;
+    return sim_test_start(m, &o, c, edl_csv_col(c, 0)[0], log);
 }
 
 int main(void) {
