@@ -491,7 +491,7 @@ int edl_sim_bind_cycle(edl_sim *s, const edl_csv *c) {
     if (bad) return -1;
     s->cycle = c;
     s->cyc_row = 0;
-    s->hold_pin = s->hold_row = -1;
+    s->hold_pin = s->hold_row = s->jump_from = -1;
     s->row_checked = 0;
     return 0;
 }

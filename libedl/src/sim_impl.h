@@ -88,6 +88,8 @@ struct edl_sim {
      * ending on the next row); -1: of the last row at or before t */
     int hold_pin;
     int hold_row;             /* the segment the integrator is in, -1 before a (re)start */
+    int jump_from, jump_row;  /* CVODE: held inputs keep row jump_from's values up to row
+                                 jump_row (the row count if to the end); jump_from -1: unknown */
     int row_checked;          /* cycle rows below this index passed the inputs' ranges */
     /* model outputs */
     const double **out_src; double *out_val;

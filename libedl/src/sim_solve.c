@@ -558,32 +558,73 @@ static int hold_jumps(const edl_sim *s, int r0, int r1) {
     return 0;
 }
 
-/* Cycle rows are checked against the inputs' ranges (model file 'range:')
- * as the run reaches them: every row the interpolation up to t uses, those
- * before t and the first at or after it.  A run stops at the first bad row
- * and keeps its results before it. */
-static int check_rows_upto(edl_sim *s, double t) {
+/* The first input of cycle row r outside the model's range (model file
+ * 'range:'), -1 if none. */
+static int row_out_of_range(const edl_sim *s, int r) {
+    for (int i = 0; i < s->m->ninputs; i++) {
+        const model_input *in = &s->m->inputs[i];
+        if (!in->has_range || s->in_col[i] < 0) continue;
+        double v = edl_csv_col(s->cycle, s->in_col[i])[r];
+        if (!(v >= in->lo && v <= in->hi)) return i;
+    }
+    return -1;
+}
+
+/* Cycle rows are checked against the inputs' ranges as the run reaches
+ * them: every row the interpolation up to t uses, those before t and the
+ * first at or after it.  Returns t when they are all good, else the time of
+ * the row before the first bad one (-INFINITY for the first row): the run
+ * may go that far and keeps its results up to there. */
+static double rows_good_until(edl_sim *s, double t) {
     const edl_csv *c = s->cycle;
-    if (!c) return 0;
+    if (!c) return t;
     const double *tt = edl_csv_col(c, 0);
     int nr = edl_csv_nrows(c);
     while (s->row_checked < nr && !(s->row_checked > 0 && tt[s->row_checked - 1] >= t)) {
-        int r = s->row_checked;
-        for (int i = 0; i < s->m->ninputs; i++) {
-            const model_input *in = &s->m->inputs[i];
-            if (!in->has_range || s->in_col[i] < 0) continue;
-            double v = edl_csv_col(c, s->in_col[i])[r];
-            if (!(v >= in->lo && v <= in->hi)) {
-                edl_logf(s->log, EDL_LOG_ERROR,
-                         "%s:%d: input '%s' = %g is outside the model's range [%g, %g] (%s:%d)",
-                         edl_csv_name(c), edl_csv_line(c, r), in->name, v, in->lo, in->hi,
-                         s->m->file, in->range_line);
-                return -1;
-            }
-        }
+        if (row_out_of_range(s, s->row_checked) >= 0) return s->row_checked > 0 ? tt[s->row_checked - 1] : -INFINITY;
         s->row_checked++;
     }
-    return 0;
+    return t;
+}
+
+/* The bad row rows_good_until stopped at, logged as FILE:LINE. */
+static void report_bad_row(const edl_sim *s) {
+    const edl_csv *c = s->cycle;
+    int r = s->row_checked, i = row_out_of_range(s, r);
+    const model_input *in = &s->m->inputs[i];
+    edl_logf(s->log, EDL_LOG_ERROR, "%s:%d: input '%s' = %g is outside the model's range [%g, %g] (%s:%d)",
+             edl_csv_name(c), edl_csv_line(c, r), in->name, edl_csv_col(c, s->in_col[i])[r], in->lo, in->hi,
+             s->m->file, in->range_line);
+}
+
+/* 0 when the rows the run needs up to t are good, else -1 (logged). */
+static int check_rows_upto(edl_sim *s, double t) {
+    if (rows_good_until(s, t) >= t) return 0;
+    report_bad_row(s);
+    return -1;
+}
+
+/* CVODE's next stop from the time whose row is r (hold_row_at), at most
+ * t_end: the first cycle row at which a held input changes.  A row where
+ * none does is no stop: the interpolated inputs only turn there (the
+ * right-hand side stays continuous in t), which the error control
+ * follows; stopping at every row cut a step short there and made a new
+ * step size, hence a new Newton matrix (truck13l EECU, WHTC, rtol 1e-4:
+ * steps 69 420 -> 66 884, KLU factorisations 13 355 -> 11 097). */
+static double next_stop(edl_sim *s, int r, double t_end) {
+    double stop = t_end;
+    if (s->cycle && r < 0) stop = edl_csv_col(s->cycle, 0)[0];
+    else if (s->cycle) {
+        int nr = edl_csv_nrows(s->cycle);
+        if (!(s->jump_from >= 0 && s->jump_from <= r && r < s->jump_row)) {
+            int q = r + 1;
+            while (q < nr && !hold_jumps(s, r, q)) q++;
+            s->jump_from = r;
+            s->jump_row = q;
+        }
+        if (s->jump_row < nr) stop = edl_csv_col(s->cycle, 0)[s->jump_row];
+    }
+    return stop < t_end ? stop : t_end;
 }
 
 int edl__start(edl_sim *s) {
@@ -715,9 +756,13 @@ static int integrate(edl_sim *s, double t_end, out_ctl *oc, volatile int *stop_f
             break;
         }
         int hr = hold_row_at(s, s->t);
-        double bp = next_breakpoint(s, hr);
-        double stop = bp < t_end ? bp : t_end;
-        if (check_rows_upto(s, stop)) { rc = -1; break; }
+        /* the rows up to the stop are checked: it moves back to just before a bad one */
+        double want = next_stop(s, hr, t_end), stop = rows_good_until(s, want);
+        if (stop < want && !(stop > s->t)) {
+            report_bad_row(s);
+            rc = -1;
+            break;
+        }
         if (s->hold_row >= 0 && hr != s->hold_row && hold_jumps(s, s->hold_row, hr)) {
             update_stats(s); /* ReInit zeroes CVODE's counters */
             s->st_cv0 = s->st;

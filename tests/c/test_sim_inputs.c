@@ -8,7 +8,10 @@
  * the held value of the step's own segment (it integrates a constant
  * exactly, so a step that saw the next row's value would be off by h/2 times
  * the jump), also with 1 ms steps, whose sum reaches a row only to rounding.
- * Rows at a cycle row show that row's held value. */
+ * Rows at a cycle row show that row's held value.
+ * CVODE stops only at the rows where a held input changes: over 201 rows
+ * 10 ms apart of a straight-line input, with one held jump, it takes fewer
+ * steps than there are rows, and both integrals stay exact. */
 #include "check.h"
 #include "sim_registry.h"
 #include "edl/csv.h"
@@ -69,6 +72,31 @@ static void run(edl_model *m, edl_csv *c, edl_log *log, double fixed_step, const
     edl_sim_free(s);
 }
 
+static void rows_are_not_stops(edl_model *m, edl_log *log) {
+    char text[8192];
+    int k = snprintf(text, sizeof text, "time,u_hold,u_lin\n");
+    for (int i = 0; i <= 200; i++) /* u_lin = 2 + t: one straight line; u_hold: 1, then 2 from t = 1 s */
+        k += snprintf(text + k, sizeof text - (size_t)k, "%g,%d,%g\n", 0.01 * i, i < 100 ? 1 : 2, 2.0 + 0.01 * i);
+    edl_csv *c = edl_csv_parse(text, (size_t)k, "rows.csv", log);
+    edl_sim_options o;
+    edl_sim_options_default(&o);
+    o.init = EDL_INIT_GIVEN;
+    o.rtol = o.atol = 1e-10;
+    edl_sim *s = c ? edl_sim_create(m, &o, log) : NULL;
+    CHECK(s && edl_sim_bind_cycle(s, c) == 0 && edl_sim_initialize(s, 0.0) == 0, "201 rows: starts");
+    if (s && edl_sim_advance(s, 2.0) == 0) {
+        const double *y = edl_sim_outputs(s);
+        edl_sim_stats st;
+        edl_sim_get_stats(s, &st);
+        CHECK_REL(y[0], 3.0, 1e-9, 1.0); /* 1 s at 1, 1 s at 2 */
+        CHECK_REL(y[1], 6.0, 1e-9, 1.0); /* the integral of 2 + t over 2 s */
+        CHECK(st.steps < 200, "201 rows, one held jump: %ld CVODE steps (a stop at every row takes 200 or more)",
+              st.steps);
+    } else CHECK(0, "201 rows: runs");
+    edl_sim_free(s);
+    edl_csv_free(c);
+}
+
 int main(void) {
     edl_log log = SIM_TEST_LOG;
     edl_registry *reg = sim_test_registry(&log, 0);
@@ -81,6 +109,7 @@ int main(void) {
         /* 1 ms steps: 3000 of them sum to 3 s only to rounding; the step that
          * reaches a row must end on it, or the held value changes a step late */
         run(m, c, &log, 1e-3, "fixed step 1 ms");
+        rows_are_not_stops(m, &log);
     }
     edl_csv_free(c);
     edl_model_free(m);
