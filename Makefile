@@ -68,7 +68,7 @@ build: $(LIBEDL) $(PLUGINS) $(CLIS) $(PY_TOOLS) $(TEST_PLUGINS) $(BUILD)/python.
 
 $(BUILD)/obj/libedl/%.o: libedl/src/%.c $(CORE_HDR) | deps-apt
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) -fvisibility=default -c $< -o $@
+	$(CC) $(CFLAGS) $(PGO_FLAGS) -fvisibility=default -c $< -o $@
 
 $(LIBEDL): $(CORE_OBJ)
 	@mkdir -p $(@D)
@@ -78,7 +78,7 @@ $(LIBEDL): $(CORE_OBJ)
 .SECONDEXPANSION:
 $(BUILD)/plugins/%.so: $$(wildcard plugins/%/*.c) $$(wildcard plugins/%/*.h) $(wildcard libedl/include/edl/*.h) | deps-apt
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) -fvisibility=hidden -shared -o $@ $(filter %.c,$^) -lm
+	$(CC) $(CFLAGS) $(PGO_FLAGS) -fvisibility=hidden -shared -o $@ $(filter %.c,$^) -lm
 
 $(BUILD)/test-plugins/%.so: tests/plugins/%.c libedl/include/edl/plugin.h
 	@mkdir -p $(@D)

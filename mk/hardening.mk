@@ -30,7 +30,7 @@ HARDEN_RUNS_QUOTED = $(foreach r,$(HARDEN_RUNS),'$(r)')
 # The sub-make gets its flags from the environment so the Makefile's own
 # "CFLAGS +=" still applies (a command-line CFLAGS would replace it).
 asan-build:
-	env CFLAGS='$(ASAN_CFLAGS)' $(MAKE) --no-print-directory BUILD=$(ASAN_BUILD) asan-inner
+	env CFLAGS='$(ASAN_CFLAGS)' $(MAKE) --no-print-directory BUILD=$(ASAN_BUILD) PGO=0 asan-inner
 
 # (evaluated in the sub-make, where BUILD=build-asan)
 asan-inner: $(LIBEDL) $(PLUGINS) $(CLIS) $(TEST_PLUGINS) $(CTESTS)
