@@ -32,12 +32,15 @@ PGO_RUNS  := $(PGO_TRUCK)|$(PGO_FAST)+--t-end+600 \
              $(PGO_TRUCK)|--t-end+50
 PGO_DATA  := $(foreach r,$(PGO_RUNS),$(word 1,$(subst |, ,$(r))) $(word 2,$(subst |, ,$(r))))
 
-ifeq ($(PGO),1)
+# (GCC's .gcda profiles; another compiler builds once)
+PGO_GCC := $(shell $(CC) --version 2>/dev/null | grep -c 'Free Software Foundation')
+ifeq ($(PGO)$(PGO_GCC),11)
 PGO_FLAGS := -fprofile-use -fprofile-correction -Wno-missing-profile
 $(CORE_OBJ) $(PLUGINS): $(PGO_STAMP)
 endif
 
-# (atomic counters: the fixed step's worker thread counts too)
+# (atomic counters: the fixed step's worker thread counts too; the counts of
+# an earlier profile go first, so no object meets a profile of other code)
 $(PGO_STAMP): $(PGO_DEPS) $(sort $(PGO_DATA)) | deps-apt
 	@rm -rf $(PGO_GEN)
 	@echo "pgo: instrumented build in $(PGO_GEN)"
@@ -48,6 +51,7 @@ $(PGO_STAMP): $(PGO_DEPS) $(sort $(PGO_DATA)) | deps-apt
 	  echo "pgo: training on $$model $${opts//+/ }"; \
 	  EDL_DATA_DIR=$(CURDIR)/data $(PGO_GEN)/bench/bench_run $$model --cycle $$cyc $${opts//+/ } >/dev/null || exit 1; \
 	done
+	@find $(BUILD)/obj $(BUILD)/plugins -name '*.gcda' -delete 2>/dev/null || true
 	@cd $(PGO_GEN) && for f in $$(find obj plugins -name '*.gcda'); do \
 	  mkdir -p $(abspath $(BUILD))/$$(dirname $$f) && cp $$f $(abspath $(BUILD))/$$f; done
 	@touch $@
