@@ -10,8 +10,8 @@
 # code layout follow the calls and branches measured: the plugins' calls
 # through the host table, the components' through their descriptors, the
 # vector kernels at the system's length.  truck13l EECU over the first 600 s
-# of the WHTC at the bench's fast setting: 3.775 -> 3.523 G instructions;
-# CPU -4 % (median of five alternating pairs; docs/performance.md, session 11).
+# of the WHTC at the bench's fast setting: 3.775 -> 3.580 G instructions;
+# CPU -4 % (median of seven alternating pairs; docs/performance.md, session 11).
 # A change to a core or plugin source, or to the training set, makes the
 # profile again, and so every object.  PGO=0: one plain build (quicker while
 # editing; the ASan build uses it).

@@ -541,8 +541,8 @@ static void blame_state(edl_sim *s) {
 /* The row a held input takes from t on; -1 without a cycle (or before it). */
 static int hold_row_at(const edl_sim *s, double t) { return s->cycle ? edl__cycle_row(s, t) : -1; }
 
-/* The solver's next stop after the time whose row is r (hold_row_at): the
- * next cycle row (rows at that time, to rounding, are behind). */
+/* The next cycle row after the time whose row is r (hold_row_at), on which
+ * the fixed step lands (rows at that time, to rounding, are behind). */
 static double next_breakpoint(const edl_sim *s, int r) {
     return s->cycle && r + 1 < edl_csv_nrows(s->cycle) ? edl_csv_col(s->cycle, 0)[r + 1] : INFINITY;
 }
