@@ -294,6 +294,16 @@ static double bisect_T_from_e(const edl_medium *m, const double *X, double e, do
     return fabs(edl_medium_h(m, lo, X) - Rs * lo - e) < fabs(edl_medium_h(m, hi, X) - Rs * hi - e) ? lo : hi;
 }
 
+/* The gases of the convergence tests below, as mass fractions: air, two
+ * exhausts (lambda 1 and 3, y_HC 1.8) and one pure main
+ * species (mole fractions y). */
+static void four_gases(const double y[EDL_NMAIN], double Xs[4][EDL_NSPECIES]) {
+    edl_preset_air(Xs[0]);
+    edl_preset_exhaust(1.0, 1.8, Xs[1]);
+    edl_preset_exhaust(3.0, 1.8, Xs[2]);
+    edl_mole_to_mass(y, Xs[3]);
+}
+
 /* NASA7 T from h and from u converged to rounding, whatever the guess: against
  * bisection to adjacent doubles (a last step taken too early would show
  * here: the iteration stops on the size of its step), and the same T from
@@ -302,10 +312,7 @@ static double bisect_T_from_e(const edl_medium *m, const double *X, double e, do
 static void test_T_from_e_converged(const edl_medium *m) {
     double Xs[4][EDL_NSPECIES], emax = 0.0, smax = 0.0;
     const double y_n2[EDL_NMAIN] = {1, 0, 0, 0, 0};
-    edl_preset_air(Xs[0]);
-    edl_preset_exhaust(1.0, 1.8, Xs[1]);
-    edl_preset_exhaust(3.0, 1.8, Xs[2]);
-    edl_mole_to_mass(y_n2, Xs[3]);
+    four_gases(y_n2, Xs);
     for (int x = 0; x < 4; x++) {
         const double *X = Xs[x];
         double R = edl_medium_R(m, X);
@@ -395,10 +402,7 @@ static void test_T_isentropic_converged(const edl_medium *m) {
     double Xs[4][EDL_NSPECIES], emax = 0.0;
     const double pis[] = {0.05, 0.2, 0.5, 0.9, 0.999, 1.0, 1.001, 1.1, 1.7, 2.6, 4.0, 15.0};
     const double y_o2[EDL_NMAIN] = {0, 1, 0, 0, 0};
-    edl_preset_air(Xs[0]);
-    edl_preset_exhaust(1.0, 1.8, Xs[1]);
-    edl_preset_exhaust(3.0, 1.8, Xs[2]);
-    edl_mole_to_mass(y_o2, Xs[3]);
+    four_gases(y_o2, Xs);
     for (int x = 0; x < 4; x++) {
         const double *X = Xs[x], R = edl_medium_R(m, X), p1 = 1.5e5;
         for (double T1 = 200.0; T1 <= 2500.0; T1 += 23.3)
