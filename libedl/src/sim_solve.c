@@ -605,24 +605,35 @@ static int check_rows_upto(edl_sim *s, double t) {
 }
 
 /* CVODE's next stop from the time whose row is r (hold_row_at), at most
- * t_end: the first cycle row at which a held input changes.  A row where
- * none does is no stop: the interpolated inputs only turn there (the
+ * t_end: the first cycle row at which a held input changes, and no later
+ * than the middle of the segment after the next row.  A row where no held
+ * input changes is no stop: the interpolated inputs only turn there (the
  * right-hand side stays continuous in t), which the error control
  * follows; stopping at every row cut a step short there and made a new
  * step size, hence a new Newton matrix (truck13l EECU, WHTC, rtol 1e-4:
- * steps 69 420 -> 66 884, KLU factorisations 13 355 -> 11 097). */
+ * steps 69 420 -> 66 884, KLU factorisations 13 355 -> 11 097).
+ * The middle bound: the error control sees the inputs only where a step
+ * evaluates them, and a step may not pass a row unseen.  Row r+1 shapes the
+ * inputs on (t_r, t_r+2); a step from t in [t_r, t_r+1) that ends before
+ * t_r+2 evaluates them there, so by induction every row is seen.  Without
+ * the bound the steps of a quiet stretch grow without limit: the truck
+ * over the WHSC at rtol 1e-4 went from its idle start to its idle end in
+ * 10 steps and kept the starting state throughout.  The bound binds only
+ * steps longer than half a segment. */
 static double next_stop(edl_sim *s, int r, double t_end) {
     double stop = t_end;
     if (s->cycle && r < 0) stop = edl_csv_col(s->cycle, 0)[0];
     else if (s->cycle) {
         int nr = edl_csv_nrows(s->cycle);
+        const double *tt = edl_csv_col(s->cycle, 0);
+        if (r + 2 < nr) stop = 0.5 * (tt[r + 1] + tt[r + 2]);
         if (!(s->jump_from >= 0 && s->jump_from <= r && r < s->jump_row)) {
             int q = r + 1;
             while (q < nr && !hold_jumps(s, r, q)) q++;
             s->jump_from = r;
             s->jump_row = q;
         }
-        if (s->jump_row < nr) stop = edl_csv_col(s->cycle, 0)[s->jump_row];
+        if (s->jump_row < nr && tt[s->jump_row] < stop) stop = tt[s->jump_row];
     }
     return stop < t_end ? stop : t_end;
 }

@@ -9,9 +9,15 @@
  * exactly, so a step that saw the next row's value would be off by h/2 times
  * the jump), also with 1 ms steps, whose sum reaches a row only to rounding.
  * Rows at a cycle row show that row's held value.
- * CVODE stops only at the rows where a held input changes: over 201 rows
- * 10 ms apart of a straight-line input, with one held jump, it takes fewer
- * steps than there are rows, and both integrals stay exact. */
+ * CVODE stops only at the rows where a held input changes: 20 s of a lag
+ * (x' = -x / 5 s) and of a straight-line input, with one held jump, take
+ * no more than a few steps more with rows 1 s apart than with rows at 0,
+ * 10 and 20 s only (a stop at every row takes 40 more),
+ * and every integral stays exact.
+ * No step passes a row unseen: a single triangle of u_lin (0, 1, 0 at 100,
+ * 101, 102 s) in 200 s of u = 0, where CVODE's steps grow without bound
+ * and the end looks like the start, integrates to its area 1 (a step from
+ * 0 to 200 s saw u = 0 at both ends and kept 0). */
 #include "check.h"
 #include "sim_registry.h"
 #include "edl/csv.h"
@@ -72,27 +78,76 @@ static void run(edl_model *m, edl_csv *c, edl_log *log, double fixed_step, const
     edl_sim_free(s);
 }
 
-static void rows_are_not_stops(edl_model *m, edl_log *log) {
-    char text[8192];
-    int k = snprintf(text, sizeof text, "time,u_hold,u_lin\n");
-    for (int i = 0; i <= 200; i++) /* u_lin = 2 + t: one straight line; u_hold: 1, then 2 from t = 1 s */
-        k += snprintf(text + k, sizeof text - (size_t)k, "%g,%d,%g\n", 0.01 * i, i < 100 ? 1 : 2, 2.0 + 0.01 * i);
+/* CVODE's steps over 20 s of x' = -x (and the held and linear
+ * integrators), the inputs on one straight line given at the rows
+ * 0, dt, 2 dt, ... 20 s, u_hold 1 and then 2 from 10 s; the integrals are
+ * checked. */
+static long steps_over_rows(edl_log *log, edl_registry *reg, double dt) {
+    static const char text_m[] =
+        "components:\n"
+        "  held: {plugin: edl.signal.integrator}\n"
+        "  lin: {plugin: edl.signal.integrator}\n"
+        "  lag: {plugin: edl.signal.integrator, k: -0.2, y0: 1}\n"
+        "connections:\n"
+        "  - [lag.y_out, lag.u]\n"
+        "inputs:\n"
+        "  u_hold: {to: held.u, interpolation: hold}\n"
+        "  u_lin: {to: lin.u, interpolation: linear}\n"
+        "outputs:\n"
+        "  y_hold: held.y_out\n"
+        "  y_lin: lin.y_out\n"
+        "  y_lag: lag.y_out\n";
+    char text[16384];
+    int k = snprintf(text, sizeof text, "time,u_hold,u_lin\n"), nr = (int)lround(20.0 / dt);
+    for (int i = 0; i <= nr; i++) /* u_lin = 2 + t */
+        k += snprintf(text + k, sizeof text - (size_t)k, "%.17g,%d,%.17g\n", dt * i, dt * i < 10.0 ? 1 : 2,
+                      2.0 + dt * i);
+    edl_model *m = edl_model_parse(text_m, strlen(text_m), "lag.yaml", ".", reg, log);
     edl_csv *c = edl_csv_parse(text, (size_t)k, "rows.csv", log);
     edl_sim_options o;
     edl_sim_options_default(&o);
     o.init = EDL_INIT_GIVEN;
     o.rtol = o.atol = 1e-10;
-    edl_sim *s = c ? edl_sim_create(m, &o, log) : NULL;
-    CHECK(s && edl_sim_bind_cycle(s, c) == 0 && edl_sim_initialize(s, 0.0) == 0, "201 rows: starts");
-    if (s && edl_sim_advance(s, 2.0) == 0) {
+    edl_sim *s = m && c ? edl_sim_create(m, &o, log) : NULL;
+    long steps = -1;
+    CHECK(s && edl_sim_bind_cycle(s, c) == 0 && edl_sim_initialize(s, 0.0) == 0, "rows %g s apart: starts", dt);
+    if (s && edl_sim_advance(s, 20.0) == 0) {
         const double *y = edl_sim_outputs(s);
         edl_sim_stats st;
         edl_sim_get_stats(s, &st);
-        CHECK_REL(y[0], 3.0, 1e-9, 1.0); /* 1 s at 1, 1 s at 2 */
-        CHECK_REL(y[1], 6.0, 1e-9, 1.0); /* the integral of 2 + t over 2 s */
-        CHECK(st.steps < 200, "201 rows, one held jump: %ld CVODE steps (a stop at every row takes 200 or more)",
-              st.steps);
-    } else CHECK(0, "201 rows: runs");
+        CHECK_REL(y[0], 30.0, 1e-9, 1.0);  /* 10 s at 1, 10 s at 2 */
+        CHECK_REL(y[1], 240.0, 1e-9, 1.0); /* the integral of 2 + t over 20 s */
+        CHECK_REL(y[2], exp(-4.0), 1e-6, 1.0);
+        steps = st.steps;
+    } else CHECK(0, "rows %g s apart: runs", dt);
+    edl_sim_free(s);
+    edl_csv_free(c);
+    edl_model_free(m);
+    return steps;
+}
+
+/* Rows are not stops: 20 rows more on the same line cost CVODE no more
+ * than a few steps (a stop at each would cut a step there). */
+static void rows_are_not_stops(edl_log *log, edl_registry *reg) {
+    long few = steps_over_rows(log, reg, 10.0), many = steps_over_rows(log, reg, 1.0);
+    CHECK(few > 0 && many > 0 && many < few + 10,
+          "3 rows: %ld CVODE steps, 21 rows on the same line: %ld (a stop at each row adds about 20)", few, many);
+}
+
+static void no_row_passed_unseen(edl_model *m, edl_log *log) {
+    static const char text[] = "time,u_hold,u_lin\n0,1,0\n100,1,0\n101,1,1\n102,1,0\n200,1,0\n";
+    edl_csv *c = edl_csv_parse(text, strlen(text), "pulse.csv", log);
+    edl_sim_options o;
+    edl_sim_options_default(&o);
+    o.init = EDL_INIT_GIVEN;
+    o.rtol = o.atol = 1e-6;
+    edl_sim *s = c ? edl_sim_create(m, &o, log) : NULL;
+    CHECK(s && edl_sim_bind_cycle(s, c) == 0 && edl_sim_initialize(s, 0.0) == 0, "pulse: starts");
+    if (s && edl_sim_advance(s, 200.0) == 0) {
+        const double *y = edl_sim_outputs(s);
+        CHECK_REL(y[0], 200.0, 1e-9, 1.0); /* u_hold = 1 throughout */
+        CHECK_REL(y[1], 1.0, 1e-5, 1.0);   /* the triangle's area */
+    } else CHECK(0, "pulse: runs");
     edl_sim_free(s);
     edl_csv_free(c);
 }
@@ -109,10 +164,11 @@ int main(void) {
         /* 1 ms steps: 3000 of them sum to 3 s only to rounding; the step that
          * reaches a row must end on it, or the held value changes a step late */
         run(m, c, &log, 1e-3, "fixed step 1 ms");
-        rows_are_not_stops(m, &log);
+        no_row_passed_unseen(m, &log);
     }
     edl_csv_free(c);
     edl_model_free(m);
+    rows_are_not_stops(&log, reg);
 
     /* a bad choice is refused with its line */
     static const char bad[] = "components:\n  a: {plugin: edl.signal.integrator}\ninputs:\n  u: {to: a.u, interpolation: cubic}\n";
