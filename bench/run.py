@@ -47,11 +47,13 @@ import time
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
-# The fast setting of every engine: CVODE at rtol = atol = 1e-4, each state held to its
+# The fast setting of every engine: CVODE at rtol = atol = 3e-4, each state held to its
 # own tolerance (the max error norm; the RMS norm lets one state exceed it by sqrt(n)),
 # BDF orders up to 2 (A-stable: at orders 3-5 truck13l's post-turbine pressure rang with
-# long steps).
-FAST = ["--rtol", "1e-4", "--atol", "1e-4", "--error-norm", "max", "--max-order", "2"]
+# long steps).  3e-4, not 1e-4: 15 % less CPU on the truck's WHTC, and the largest error
+# against rtol 1e-8 on the repository's four cases (both trucks, WHTC and WHSC, we2011)
+# 0.42 % instead of 0.24 % (docs/performance.md, session 12).
+FAST = ["--rtol", "3e-4", "--atol", "3e-4", "--error-norm", "max", "--max-order", "2"]
 PACED_WINDOW = 10.0  # s of real time a repetition of a paced case takes
 
 
