@@ -64,6 +64,9 @@ def engines():
                      the WHTC of the same-hardware we2011 (actuator schedules);
     truck13l_openloop: the open-loop truck13l over whtc_we2011.csv, fixed step only
                      (a second truck-size fixed-step figure);
+    truck13l_whsc:   truck13l with its EECU over its WHSC, CVODE only: long steady modes
+                     joined by ramps, where steps grow long (a check of accuracy more
+                     than of speed);
     we2011_steps:    we2011 over its 20 min step-and-ramp excitation.
     Fixed-step runs start warm (fixed_warm: states of a CVODE run to that time) and
     cover fixed_window seconds (None: the whole cycle)."""
@@ -77,6 +80,10 @@ def engines():
         if os.path.exists(openloop):
             out.append(dict(name="truck13l_openloop", model=openloop, cycle=d("cycles", "whtc_we2011.csv"),
                             fast=FAST, fixed_window=60.0, fixed_warm=30.0, only="fixed"))
+        whsc = d("cycles", "whsc_truck13l.csv")
+        if os.path.exists(whsc):
+            out.append(dict(name="truck13l_whsc", model=eecu, cycle=whsc, fast=FAST, fixed_window=None,
+                            fixed_warm=None, only="cvode"))
     elif os.path.exists(openloop):
         out.append(dict(name="truck13l_whtc", model=openloop, cycle=d("cycles", "whtc_we2011.csv"), fast=FAST,
                         fixed_window=60.0, fixed_warm=30.0,
@@ -389,6 +396,12 @@ def targets(results):
         verdict = best(prefix, limit)
         if verdict:
             out[name] = verdict
+    # every CVODE case against its reference: a loose tolerance must not buy speed
+    # with a wrong answer (a step that passes the inputs unseen, say)
+    far = ["%s %.3f %%" % (n, r["accuracy"]["max_err_pct"]) for n, r in sorted(by.items())
+           if "_cvode_" in n and ok(r) and r.get("accuracy", {}).get("max_err_pct", 0.0) > 1.0]
+    if any("_cvode_" in n for n in by):
+        out["cvode_within_1pct"] = "NOT MET: " + ", ".join(far) if far else "MET (every CVODE case)"
     for n, r in by.items():
         fixed = "_fixed_1ms" in n
         if fixed and not ok(r):
@@ -497,6 +510,8 @@ def main():
             # a reference over the fixed-step window only
             ref = reference(e, exe, work, build, t_end=fixed_end)
             emit(ref)
+        elif e.get("only") == "cvode" and "engines" not in only:
+            continue
         elif "engines" in only or "fixed" in only:
             ref = reference(e, exe, work, build)
             emit(ref)
@@ -504,7 +519,7 @@ def main():
         if "engines" in only and e.get("only") != "fixed":
             cases.append((e["name"] + "_cvode_default", ["--rtol", "1e-6", "--atol", "1e-6"], reps))
             cases.append((e["name"] + "_cvode_fast", e["fast"], reps))
-        if "fixed" in only:
+        if "fixed" in only and e.get("only") != "cvode":
             # 3 repetitions in one process (per-step minimum: the step's own cost),
             # a second process for the bit-for-bit comparison of two runs
             opts = ["--fixed-step", "0.001", "--reps", "1" if a.quick else "3"]
@@ -529,7 +544,7 @@ def main():
                 k += 1
             popts += ["--warm-start", "%g" % (t0 + warm), "--t-end", "%g" % (t0 + warm + PACED_WINDOW)]
             cases.append((e["name"] + "_fixed_1ms_async4_paced", popts + ["--jac-async-steps", "4", "--pace"], 2))
-        if "engines" in only and e.get("only") != "fixed":
+        if "engines" in only and e.get("only") is None:
             lcp = linear_cp_variant(e["model"], work)
             if lcp:
                 cases.append((e["name"] + "_cvode_fast_linear_cp", e["fast"], reps, lcp))
