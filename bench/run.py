@@ -47,13 +47,15 @@ import time
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
-# The fast setting of every engine: CVODE at rtol = atol = 3e-4, each state held to its
+# The fast setting of every engine: CVODE at rtol = atol = 2e-4, each state held to its
 # own tolerance (the max error norm; the RMS norm lets one state exceed it by sqrt(n)),
 # BDF orders up to 2 (A-stable: at orders 3-5 truck13l's post-turbine pressure rang with
-# long steps).  3e-4, not 1e-4: 15 % less CPU on the truck's WHTC, and the largest error
-# against rtol 1e-8 on the repository's four cases (both trucks, WHTC and WHSC, we2011)
-# 0.42 % instead of 0.24 % (docs/performance.md, session 12).
-FAST = ["--rtol", "3e-4", "--atol", "3e-4", "--error-norm", "max", "--max-order", "2"]
+# long steps).  2e-4: 8 % less CPU than 1e-4 on the truck's WHTC, the largest error
+# against rtol 1e-8 on the bench's cases 0.63 % (0.24 % at 1e-4).  The largest error is
+# one steep event's timing and jumps with the tolerance: 0.88 % at 3e-4 and 1.02 % at
+# 4e-4 on a truck variant, so 3e-4 (17 % less CPU) would leave too little of the 1 %
+# (docs/performance.md, session 12).
+FAST = ["--rtol", "2e-4", "--atol", "2e-4", "--error-norm", "max", "--max-order", "2"]
 PACED_WINDOW = 10.0  # s of real time a repetition of a paced case takes
 
 

@@ -25,7 +25,7 @@ PGO_DEPS  := $(CORE_SRC) $(CORE_HDR) $(wildcard plugins/*/*.c plugins/*/*.h) ben
 # fixed step with the matrix on the worker thread (10 s), and CVODE at the
 # default tolerance (50 s).  MODEL|CYCLE|options, '+' for a blank.
 PGO_TRUCK := data/engines/truck13l/truck13l_eecu.yaml|data/cycles/whtc_truck13l.csv
-PGO_FAST  := --rtol+3e-4+--atol+3e-4+--error-norm+max+--max-order+2
+PGO_FAST  := --rtol+2e-4+--atol+2e-4+--error-norm+max+--max-order+2
 PGO_RUNS  := $(PGO_TRUCK)|$(PGO_FAST)+--t-end+600 \
              data/engines/we2011/we2011.yaml|data/cycles/we2011_steps.csv|$(PGO_FAST) \
              $(PGO_TRUCK)|--fixed-step+1e-3+--jac-async-steps+32+--t-end+10 \
