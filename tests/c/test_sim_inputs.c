@@ -78,7 +78,7 @@ static void run(edl_model *m, edl_csv *c, edl_log *log, double fixed_step, const
     edl_sim_free(s);
 }
 
-/* CVODE's steps over 20 s of x' = -x (and the held and linear
+/* CVODE's steps over 20 s of x' = -0.2 x / s (and the held and linear
  * integrators), the inputs on one straight line given at the rows
  * 0, dt, 2 dt, ... 20 s, u_hold 1 and then 2 from 10 s; the integrals are
  * checked. */
@@ -131,7 +131,7 @@ static long steps_over_rows(edl_log *log, edl_registry *reg, double dt) {
 static void rows_are_not_stops(edl_log *log, edl_registry *reg) {
     long few = steps_over_rows(log, reg, 10.0), many = steps_over_rows(log, reg, 1.0);
     CHECK(few > 0 && many > 0 && many < few + 10,
-          "3 rows: %ld CVODE steps, 21 rows on the same line: %ld (a stop at each row adds about 20)", few, many);
+          "3 rows: %ld CVODE steps, 21 rows on the same line: %ld (a stop at each row adds about 40)", few, many);
 }
 
 static void no_row_passed_unseen(edl_model *m, edl_log *log) {
