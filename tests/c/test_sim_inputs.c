@@ -10,7 +10,7 @@
  * the jump), also with 1 ms steps, whose sum reaches a row only to rounding.
  * Rows at a cycle row show that row's held value.
  * CVODE stops only at the rows where a held input changes: 20 s of a lag
- * (x' = -x / 5 s) and of a straight-line input, with one held jump, take
+ * (x' = -x / (5 s)) and of a straight-line input, with one held jump, take
  * no more than a few steps more with rows 1 s apart than with rows at 0,
  * 10 and 20 s only (a stop at every row takes 40 more),
  * and every integral stays exact.
