@@ -25,17 +25,22 @@
 #include "edl/registry.h"
 #include "edl/sim.h"
 
+/* the two integrators, and a lag x' = -0.2 x / s whose dynamics set CVODE's steps */
 static const char *model_text =
     "components:\n"
     "  held: {plugin: edl.signal.integrator}\n"
     "  lin: {plugin: edl.signal.integrator}\n"
+    "  lag: {plugin: edl.signal.integrator, k: -0.2, y0: 1}\n"
+    "connections:\n"
+    "  - [lag.y_out, lag.u]\n"
     "inputs:\n"
     "  u_hold: {to: held.u, interpolation: hold}\n"
     "  u_lin: {to: lin.u, interpolation: linear}\n"
     "outputs:\n"
     "  y_hold: held.y_out\n"
     "  y_lin: lin.y_out\n"
-    "  u_seen: held.u\n";
+    "  u_seen: held.u\n"
+    "  y_lag: lag.y_out\n";
 /* rows at T0 + 0..4 s: late in a cycle, where a sum of 1 ms steps is off a row by more than at 0 */
 #define T0 31.0
 static const char *cycle_text = "time,u_hold,u_lin\n31,1,1\n32,3,3\n33,3,3\n34,0,0\n35,2,2\n";
@@ -43,7 +48,7 @@ static const char *cycle_text = "time,u_hold,u_lin\n31,1,1\n32,3,3\n33,3,3\n34,0
 typedef struct { double t[64], y_hold[64], y_lin[64], u[64]; int n; } rows;
 static int take(void *user, double t, const double *y, int ny) {
     rows *r = user;
-    if (r->n < 64 && ny == 3) {
+    if (r->n < 64 && ny == 4) {
         r->t[r->n] = t; r->y_hold[r->n] = y[0]; r->y_lin[r->n] = y[1]; r->u[r->n] = y[2];
         r->n++;
     }
@@ -78,37 +83,21 @@ static void run(edl_model *m, edl_csv *c, edl_log *log, double fixed_step, const
     edl_sim_free(s);
 }
 
-/* CVODE's steps over 20 s of x' = -0.2 x / s (and the held and linear
- * integrators), the inputs on one straight line given at the rows
- * 0, dt, 2 dt, ... 20 s, u_hold 1 and then 2 from 10 s; the integrals are
- * checked. */
-static long steps_over_rows(edl_log *log, edl_registry *reg, double dt) {
-    static const char text_m[] =
-        "components:\n"
-        "  held: {plugin: edl.signal.integrator}\n"
-        "  lin: {plugin: edl.signal.integrator}\n"
-        "  lag: {plugin: edl.signal.integrator, k: -0.2, y0: 1}\n"
-        "connections:\n"
-        "  - [lag.y_out, lag.u]\n"
-        "inputs:\n"
-        "  u_hold: {to: held.u, interpolation: hold}\n"
-        "  u_lin: {to: lin.u, interpolation: linear}\n"
-        "outputs:\n"
-        "  y_hold: held.y_out\n"
-        "  y_lin: lin.y_out\n"
-        "  y_lag: lag.y_out\n";
+/* CVODE's steps over 20 s of the model, the inputs on one straight line
+ * given at the rows 0, dt, 2 dt, ... 20 s, u_hold 1 and then 2 from 10 s;
+ * the integrals are checked. */
+static long steps_over_rows(edl_model *m, edl_log *log, double dt) {
     char text[16384];
     int k = snprintf(text, sizeof text, "time,u_hold,u_lin\n"), nr = (int)lround(20.0 / dt);
     for (int i = 0; i <= nr; i++) /* u_lin = 2 + t */
         k += snprintf(text + k, sizeof text - (size_t)k, "%.17g,%d,%.17g\n", dt * i, dt * i < 10.0 ? 1 : 2,
                       2.0 + dt * i);
-    edl_model *m = edl_model_parse(text_m, strlen(text_m), "lag.yaml", ".", reg, log);
     edl_csv *c = edl_csv_parse(text, (size_t)k, "rows.csv", log);
     edl_sim_options o;
     edl_sim_options_default(&o);
     o.init = EDL_INIT_GIVEN;
     o.rtol = o.atol = 1e-10;
-    edl_sim *s = m && c ? edl_sim_create(m, &o, log) : NULL;
+    edl_sim *s = c ? edl_sim_create(m, &o, log) : NULL;
     long steps = -1;
     CHECK(s && edl_sim_bind_cycle(s, c) == 0 && edl_sim_initialize(s, 0.0) == 0, "rows %g s apart: starts", dt);
     if (s && edl_sim_advance(s, 20.0) == 0) {
@@ -117,19 +106,18 @@ static long steps_over_rows(edl_log *log, edl_registry *reg, double dt) {
         edl_sim_get_stats(s, &st);
         CHECK_REL(y[0], 30.0, 1e-9, 1.0);  /* 10 s at 1, 10 s at 2 */
         CHECK_REL(y[1], 240.0, 1e-9, 1.0); /* the integral of 2 + t over 20 s */
-        CHECK_REL(y[2], exp(-4.0), 1e-6, 1.0);
+        CHECK_REL(y[3], exp(-4.0), 1e-6, 1.0);
         steps = st.steps;
     } else CHECK(0, "rows %g s apart: runs", dt);
     edl_sim_free(s);
     edl_csv_free(c);
-    edl_model_free(m);
     return steps;
 }
 
 /* Rows are not stops: 20 rows more on the same line cost CVODE no more
  * than a few steps (a stop at each would cut a step there). */
-static void rows_are_not_stops(edl_log *log, edl_registry *reg) {
-    long few = steps_over_rows(log, reg, 10.0), many = steps_over_rows(log, reg, 1.0);
+static void rows_are_not_stops(edl_model *m, edl_log *log) {
+    long few = steps_over_rows(m, log, 10.0), many = steps_over_rows(m, log, 1.0);
     CHECK(few > 0 && many > 0 && many < few + 10,
           "3 rows: %ld CVODE steps, 21 rows on the same line: %ld (a stop at each row adds about 40)", few, many);
 }
@@ -165,10 +153,10 @@ int main(void) {
          * reaches a row must end on it, or the held value changes a step late */
         run(m, c, &log, 1e-3, "fixed step 1 ms");
         no_row_passed_unseen(m, &log);
+        rows_are_not_stops(m, &log);
     }
     edl_csv_free(c);
     edl_model_free(m);
-    rows_are_not_stops(&log, reg);
 
     /* a bad choice is refused with its line */
     static const char bad[] = "components:\n  a: {plugin: edl.signal.integrator}\ninputs:\n  u: {to: a.u, interpolation: cubic}\n";
