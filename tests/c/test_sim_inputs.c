@@ -61,14 +61,20 @@ static double at(const rows *r, const double *v, double t) {
     return NAN;
 }
 
-static void run(edl_model *m, edl_csv *c, edl_log *log, double fixed_step, const char *what) {
+/* A simulation of m on cycle c from t0 at the given states, tolerance and
+ * fixed step (0: CVODE); NULL if it does not start. */
+static edl_sim *start(const edl_model *m, const edl_csv *c, double t0, double tol, double fixed_step, edl_log *log) {
     edl_sim_options o;
     edl_sim_options_default(&o);
     o.init = EDL_INIT_GIVEN;
-    o.rtol = o.atol = 1e-10;
+    o.rtol = o.atol = tol;
     o.fixed_step = fixed_step;
-    edl_sim *s = edl_sim_create(m, &o, log);
-    CHECK(s && edl_sim_bind_cycle(s, c) == 0 && edl_sim_initialize(s, T0) == 0, "%s: starts", what);
+    return c ? sim_test_start(m, &o, c, t0, log) : NULL;
+}
+
+static void run(edl_model *m, edl_csv *c, edl_log *log, double fixed_step, const char *what) {
+    edl_sim *s = start(m, c, T0, 1e-10, fixed_step, log);
+    CHECK(s != NULL, "%s: starts", what);
     if (!s) return;
     rows r = {0};
     CHECK(edl_sim_run(s, 0.1, T0 + 4.0, take, &r, NULL) == 0, "%s: runs", what);
@@ -93,13 +99,9 @@ static long steps_over_rows(edl_model *m, edl_log *log, double dt) {
         k += snprintf(text + k, sizeof text - (size_t)k, "%.17g,%d,%.17g\n", dt * i, dt * i < 10.0 ? 1 : 2,
                       2.0 + dt * i);
     edl_csv *c = edl_csv_parse(text, (size_t)k, "rows.csv", log);
-    edl_sim_options o;
-    edl_sim_options_default(&o);
-    o.init = EDL_INIT_GIVEN;
-    o.rtol = o.atol = 1e-10;
-    edl_sim *s = c ? edl_sim_create(m, &o, log) : NULL;
+    edl_sim *s = start(m, c, 0.0, 1e-10, 0.0, log);
     long steps = -1;
-    CHECK(s && edl_sim_bind_cycle(s, c) == 0 && edl_sim_initialize(s, 0.0) == 0, "rows %g s apart: starts", dt);
+    CHECK(s != NULL, "rows %g s apart: starts", dt);
     if (s && edl_sim_advance(s, 20.0) == 0) {
         const double *y = edl_sim_outputs(s);
         edl_sim_stats st;
@@ -125,12 +127,8 @@ static void rows_are_not_stops(edl_model *m, edl_log *log) {
 static void no_row_passed_unseen(edl_model *m, edl_log *log) {
     static const char text[] = "time,u_hold,u_lin\n0,1,0\n100,1,0\n101,1,1\n102,1,0\n200,1,0\n";
     edl_csv *c = edl_csv_parse(text, strlen(text), "pulse.csv", log);
-    edl_sim_options o;
-    edl_sim_options_default(&o);
-    o.init = EDL_INIT_GIVEN;
-    o.rtol = o.atol = 1e-6;
-    edl_sim *s = c ? edl_sim_create(m, &o, log) : NULL;
-    CHECK(s && edl_sim_bind_cycle(s, c) == 0 && edl_sim_initialize(s, 0.0) == 0, "pulse: starts");
+    edl_sim *s = start(m, c, 0.0, 1e-6, 0.0, log);
+    CHECK(s != NULL, "pulse: starts");
     if (s && edl_sim_advance(s, 200.0) == 0) {
         const double *y = edl_sim_outputs(s);
         CHECK_REL(y[0], 200.0, 1e-9, 1.0); /* u_hold = 1 throughout */
