@@ -567,6 +567,11 @@ static int wire(edl_sim *s, edges *reads) {
                       : o->kind == REF_INPUT ? &s->u[o->comp][o->index]
                                              : &s->x[s->xoff[o->comp] + o->index];
     }
+    s->comp = calloc(s->nc + 1, sizeof(sim_comp));
+    if (!s->comp) return -1;
+    for (int i = 0; i < s->nc; i++)
+        s->comp[i] = (sim_comp){s->inst[i].d, s->inst[i].self, s->ports[i], s->u[i], s->y[i], s->usrc[i], s->xoff[i],
+                                s->inst[i].d->ninputs};
     s->with_states = malloc((s->nc + 1) * sizeof(int));
     s->with_step = malloc((s->nc + 1) * sizeof(int));
     for (int i = 0; i < s->nc; i++) {
@@ -707,7 +712,7 @@ void edl_sim_free(edl_sim *s) {
     }
     if (s->groups) for (int g = 0; g < s->ngroups; g++) free_cycle(s->groups[g].cy);
     if (s->state_names) for (int i = 0; i < s->n; i++) free(s->state_names[i]);
-    free(s->state_names); free(s->inst); free(s->xoff); free(s->nx);
+    free(s->state_names); free(s->inst); free(s->comp); free(s->xoff); free(s->nx);
     free(s->x); free(s->x_init); free(s->nominal); free(s->xdot); free(s->tmp1); free(s->tmp2); free(s->tmp3); free(s->tmp4);
     free(s->ports); free(s->u); free(s->y); free(s->y_read); free(s->usrc); free(s->udef); free(s->buf);
     free(s->nodes); free(s->order); free(s->groups); free(s->with_states); free(s->with_step);

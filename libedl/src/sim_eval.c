@@ -59,15 +59,15 @@ static void record_fail(edl_sim *s, int comp, int state, double t, edl_status st
 
 static void sum_node(sim_node *sn) {
     switch (sn->kind) {
-    case NODE_GAS: {
-        edl_gas_flow *sum = (edl_gas_flow *)sn->sum;
-        memset(sum, 0, sizeof *sum);
+    case NODE_GAS: { /* 0 - f_0 - f_1 ..., term by term (the sign of a zero sum too) */
+        edl_gas_flow sum = {0.0, 0.0, {0.0}};
         for (int j = 0; j < sn->nflow; j++) {
             const edl_gas_flow *f = (const edl_gas_flow *)sn->flows[j];
-            sum->W -= f->W;
-            sum->H -= f->H;
-            for (int k = 0; k < EDL_NSPECIES; k++) sum->WX[k] -= f->WX[k];
+            sum.W -= f->W;
+            sum.H -= f->H;
+            for (int k = 0; k < EDL_NSPECIES; k++) sum.WX[k] -= f->WX[k];
         }
+        *(edl_gas_flow *)sn->sum = sum;
         break;
     }
     case NODE_SHAFT: {
@@ -90,11 +90,10 @@ static void sum_node(sim_node *sn) {
  * static: run_group's calls stay direct (the exported name below may be
  * interposed in a shared library, so it would be called through the PLT) */
 static edl_status component_outputs(edl_sim *s, int c, double t, const double *x) {
-    const edl_component_desc *d = s->inst[c].d;
-    double *u = s->u[c];
-    for (uint32_t j = 0; j < d->ninputs; j++) u[j] = *s->usrc[c][j];
-    edl_eval ev = {t, x + s->xoff[c], s->ports[c], u, s->y[c], NULL};
-    return d->compute_outputs(s->inst[c].self, &ev);
+    const sim_comp *k = &s->comp[c];
+    for (uint32_t j = 0; j < k->ninputs; j++) k->u[j] = *k->usrc[j];
+    edl_eval ev = {t, x + k->xoff, k->ports, k->u, k->y, NULL};
+    return k->d->compute_outputs(k->self, &ev);
 }
 edl_status edl__component_outputs(edl_sim *s, int c, double t, const double *x) {
     return component_outputs(s, c, t, x);
@@ -210,12 +209,11 @@ static int blame_nonfinite(edl_sim *s, int c, double t, const double *xdot) {
  * non-finite derivative; recorded, recoverable: a smaller step may avoid
  * it), -1 on an error. */
 static int run_derivatives(edl_sim *s, int c, double t, const double *x, double *xdot, int check) {
-    const edl_component_desc *d = s->inst[c].d;
-    double *u = s->u[c];
+    const sim_comp *k = &s->comp[c];
     int worst = 0;
-    for (uint32_t j = 0; j < d->ninputs; j++) u[j] = *s->usrc[c][j];
-    edl_eval ev = {t, x + s->xoff[c], s->ports[c], u, s->y[c], xdot + s->xoff[c]};
-    edl_status st = d->compute_derivatives(s->inst[c].self, &ev);
+    for (uint32_t j = 0; j < k->ninputs; j++) k->u[j] = *k->usrc[j];
+    edl_eval ev = {t, x + k->xoff, k->ports, k->u, k->y, xdot + k->xoff};
+    edl_status st = k->d->compute_derivatives(k->self, &ev);
     if (st >= EDL_DISCARD) {
         record_fail(s, c, -1, t, st);
         if (st > EDL_DISCARD) return -1;

@@ -28,6 +28,19 @@ typedef struct {
     eval_cycle *cy;         /* cyclic groups (passes > 1) only, else NULL */
 } eval_group;
 
+/* What one evaluation of a component reads, in one place (sim_eval.c's
+ * hot path): copies of inst[c], xoff[c], ports[c], u[c], y[c] and usrc[c],
+ * set once the system is wired and never changed after. */
+typedef struct {
+    const edl_component_desc *d;
+    void *self;
+    edl_port_io *ports;
+    double *u, *y;
+    const double **usrc;
+    int xoff;
+    uint32_t ninputs;
+} sim_comp;
+
 typedef struct {
     int comp;                 /* owner of the node (NODE port) */
     node_kind kind;
@@ -62,6 +75,7 @@ struct edl_sim {
     edl_sim_options o;
     int nc;
     edl_instance *inst;
+    sim_comp *comp;           /* per component, for evaluation */
     int *xoff, *nx;           /* state offset and count per component */
     int n;                    /* number of states */
     double *x_init;           /* initial states of the components and model file */

@@ -236,16 +236,25 @@ static SUNMatrix fp_clone(SUNMatrix A) {
 }
 
 /* N_VWrmsNorm replaced for EDL_NORM_MAX: max_i |x_i w_i|.  CVODE's clones
- * of yv inherit it. */
+ * of yv inherit it.  Four running maxima, so the comparisons do not wait on
+ * each other; a maximum is exact whatever the order (a NaN term is passed
+ * over either way). */
 static sunrealtype wmax_norm(N_Vector x, N_Vector w) {
-    const double *xv = N_VGetArrayPointer(x), *wv = N_VGetArrayPointer(w);
-    sunindextype n = N_VGetLength(x);
-    double m = 0.0;
-    for (sunindextype i = 0; i < n; i++) {
+    const double *xv = NV_DATA_S(x), *wv = NV_DATA_S(w);
+    sunindextype n = NV_LENGTH_S(x), i = 0;
+    double m[4] = {0.0, 0.0, 0.0, 0.0};
+    for (; i + 4 <= n; i += 4)
+        for (int k = 0; k < 4; k++) {
+            double v = fabs(xv[i + k] * wv[i + k]);
+            if (v > m[k]) m[k] = v;
+        }
+    for (; i < n; i++) {
         double v = fabs(xv[i] * wv[i]);
-        if (v > m) m = v;
+        if (v > m[0]) m[0] = v;
     }
-    return m;
+    for (int k = 1; k < 4; k++)
+        if (m[k] > m[0]) m[0] = m[k];
+    return m[0];
 }
 
 /* The SUNDIALS context, the state vector and the pattern in SUNDIALS'
