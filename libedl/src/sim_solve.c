@@ -2,10 +2,14 @@
  * sim_fixed.c), the KLU wrapper both use, steady-state initialisation
  * (KINSOL + KLU) and the cycle run loop. */
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 #include <cvode/cvode.h>
 #include <kinsol/kinsol.h>
 #include "sim_impl.h"
@@ -54,12 +58,17 @@ static int fill_newton_jac(edl_sim *s, double t, const double *x, const double *
     int rc = edl__jac_fd(s, t, x, f0, s->jac_full);
     double *vals = SUNSparseMatrix_Data(J);
     for (int k = 0; k < s->nt_nnz; k++) vals[k] = s->jac_full[s->nt_map[k]];
-    if (s->nt_live && !rc)
-        for (int k = 0; k < s->nnz; k++)
+    if (s->nt_live && !rc) {
+        /* a silent entry that is nonzero now: first one branch-free pass
+         * (it is rare, and a test per entry was mispredicted) */
+        int any = 0;
+        for (int k = 0; k < s->nnz; k++) any |= !s->nt_live[k] & (s->jac_full[k] != 0.0);
+        for (int k = 0; any && k < s->nnz; k++)
             if (!s->nt_live[k] && s->jac_full[k] != 0.0) { /* back in at the end of this step */
                 s->nt_live[k] = 1;
                 s->nt_grow = 1;
             }
+    }
     return rc;
 }
 
@@ -236,25 +245,31 @@ static SUNMatrix fp_clone(SUNMatrix A) {
 }
 
 /* N_VWrmsNorm replaced for EDL_NORM_MAX: max_i |x_i w_i|.  CVODE's clones
- * of yv inherit it.  Four running maxima, so the comparisons do not wait on
- * each other; a maximum is exact whatever the order (a NaN term is passed
- * over either way). */
+ * of yv inherit it.  With SSE2, in pairs and branch-free (MAXPD keeps its
+ * second operand where the first is NaN or not larger, as the comparison
+ * below does: a maximum is exact whatever the order); the profile-guided
+ * build had made the comparison a branch, mispredicted where the maximum
+ * moves. */
 static sunrealtype wmax_norm(N_Vector x, N_Vector w) {
     const double *xv = NV_DATA_S(x), *wv = NV_DATA_S(w);
     sunindextype n = NV_LENGTH_S(x), i = 0;
-    double m[4] = {0.0, 0.0, 0.0, 0.0};
-    for (; i + 4 <= n; i += 4)
-        for (int k = 0; k < 4; k++) {
-            double v = fabs(xv[i + k] * wv[i + k]);
-            if (v > m[k]) m[k] = v;
-        }
+    double m = 0.0;
+#if defined(__SSE2__)
+    const __m128d mag = _mm_castsi128_pd(_mm_set1_epi64x(INT64_MAX));
+    __m128d m0 = _mm_setzero_pd(), m1 = _mm_setzero_pd();
+    for (; i + 4 <= n; i += 4) {
+        m0 = _mm_max_pd(_mm_and_pd(_mm_mul_pd(_mm_loadu_pd(xv + i), _mm_loadu_pd(wv + i)), mag), m0);
+        m1 = _mm_max_pd(_mm_and_pd(_mm_mul_pd(_mm_loadu_pd(xv + i + 2), _mm_loadu_pd(wv + i + 2)), mag), m1);
+    }
+    m0 = _mm_max_pd(m1, m0);
+    m0 = _mm_max_sd(_mm_unpackhi_pd(m0, m0), m0);
+    m = _mm_cvtsd_f64(m0);
+#endif
     for (; i < n; i++) {
         double v = fabs(xv[i] * wv[i]);
-        if (v > m[0]) m[0] = v;
+        if (v > m) m = v;
     }
-    for (int k = 1; k < 4; k++)
-        if (m[k] > m[0]) m[0] = m[k];
-    return m[0];
+    return m;
 }
 
 /* The SUNDIALS context, the state vector and the pattern in SUNDIALS'
