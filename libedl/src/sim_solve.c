@@ -204,7 +204,14 @@ static SUNLinearSolver scaled_klu(edl_sim *s, SUNLinearSolver klu, SUNMatrix own
  * sparsity, the same for the whole run, with the diagonal in it (a
  * component's own block is full, sim_build.c); it is written into the matrix
  * and each clone when they are made and KLU only reads it, so these ops
- * touch the values only. */
+ * touch the values only.  The matrix's ops table carries the position of
+ * each column's diagonal entry after it (fp_ops): SUNDIALS allocates a
+ * matrix's table with malloc and frees it with free (SUNMatNewEmpty,
+ * SUNMatFreeEmpty), so a longer block in its place goes with the matrix. */
+typedef struct {
+    struct _generic_SUNMatrix_Ops ops; /* first: freed as the matrix's table */
+    sunindextype diag[];               /* per column, the index of its diagonal entry */
+} fp_ops;
 static sunindextype fp_nnz(SUNMatrix A) { return SM_INDEXPTRS_S(A)[SM_COLUMNS_S(A)]; }
 static int fp_zero(SUNMatrix A) {
     memset(SM_DATA_S(A), 0, (size_t)fp_nnz(A) * sizeof(double));
@@ -214,26 +221,39 @@ static int fp_copy(SUNMatrix A, SUNMatrix B) {
     memcpy(SM_DATA_S(B), SM_DATA_S(A), (size_t)fp_nnz(A) * sizeof(double));
     return 0;
 }
-/* A = c A + I: the products in one pass (vectorised), then each column's
- * diagonal entry, found in its ascending rows, plus one */
+/* A = c A + I: the products in one pass (vectorised), then one on each
+ * diagonal entry */
 static int fp_scaleaddi(sunrealtype c, SUNMatrix A) {
-    const sunindextype *cp = SM_INDEXPTRS_S(A), *ri = SM_INDEXVALS_S(A), n = SM_COLUMNS_S(A), nnz = cp[n];
+    const sunindextype *diag = ((const fp_ops *)A->ops)->diag, n = SM_COLUMNS_S(A), nnz = fp_nnz(A);
     double *v = SM_DATA_S(A);
     for (sunindextype k = 0; k < nnz; k++) v[k] *= c;
-    for (sunindextype j = 0; j < n; j++) {
-        sunindextype k = cp[j], end = cp[j + 1];
-        while (k < end && ri[k] < j) k++;
-        if (k < end && ri[k] == j) v[k] += 1.0;
-    }
+    for (sunindextype j = 0; j < n; j++) v[diag[j]] += 1.0;
     return 0;
 }
 static SUNMatrix fp_clone(SUNMatrix A);
-/* An n x n CSC matrix with pattern (cp, ri) and these ops */
+/* An n x n CSC matrix with pattern (cp, ri), the diagonal in every column,
+ * and these ops; NULL if out of memory or a diagonal entry is missing. */
 static SUNMatrix fp_matrix(SUNContext ctx, sunindextype n, const sunindextype *cp, const sunindextype *ri) {
     SUNMatrix A = SUNSparseMatrix(n, n, cp[n], CSC_MAT, ctx);
-    if (!A) return NULL;
+    fp_ops *t = A ? malloc(sizeof(fp_ops) + ((size_t)n + 1) * sizeof(sunindextype)) : NULL;
+    if (!t) {
+        if (A) SUNMatDestroy(A);
+        return NULL;
+    }
+    t->ops = *A->ops;
+    free(A->ops);
+    A->ops = &t->ops;
     memcpy(SM_INDEXPTRS_S(A), cp, (size_t)(n + 1) * sizeof(sunindextype));
     memcpy(SM_INDEXVALS_S(A), ri, (size_t)cp[n] * sizeof(sunindextype));
+    for (sunindextype j = 0; j < n; j++) {
+        sunindextype k = cp[j];
+        while (k < cp[j + 1] && ri[k] < j) k++;
+        if (k == cp[j + 1] || ri[k] != j) {
+            SUNMatDestroy(A);
+            return NULL;
+        }
+        t->diag[j] = k;
+    }
     A->ops->clone = fp_clone;
     A->ops->zero = fp_zero;
     A->ops->copy = fp_copy;
