@@ -78,12 +78,17 @@ struct edl_species_data {
 static const double *nasa_coef(const nasa_species *s, double T) {
     return T <= s->T_mid ? s->lo : s->hi;
 }
+/* 1/3 and 1/5 as multipliers: the polynomials below run at every gas
+ * property, and a division there is on the Horner chain's critical path
+ * (divsd, 13 cycles on Zen 1, where a multiplication takes 3) */
+#define THIRD (1.0 / 3.0)
+#define FIFTH (1.0 / 5.0)
 static double nasa_cp_R(const double *a, double T) {
     return a[0] + T * (a[1] + T * (a[2] + T * (a[3] + T * a[4])));
 }
 /* h/R [K] */
 static double nasa_h_R(const double *a, double T) {
-    return a[5] + T * (a[0] + T * (a[1] / 2 + T * (a[2] / 3 + T * (a[3] / 4 + T * a[4] / 5))));
+    return a[5] + T * (a[0] + T * (a[1] * 0.5 + T * (a[2] * THIRD + T * (a[3] * 0.25 + T * a[4] * FIFTH))));
 }
 /* d(cp/R)/dT and s0/R without its a0 ln T term (the isentropic iteration's
  * ln T is the sum of its steps) */
@@ -91,10 +96,10 @@ static double nasa_dcp_R(const double *a, double T) {
     return a[1] + T * (2.0 * a[2] + T * (3.0 * a[3] + T * 4.0 * a[4]));
 }
 static double nasa_s_poly_R(const double *a, double T) {
-    return T * (a[1] + T * (a[2] / 2 + T * (a[3] / 3 + T * a[4] / 4))) + a[6];
+    return T * (a[1] + T * (a[2] * 0.5 + T * (a[3] * THIRD + T * a[4] * 0.25))) + a[6];
 }
 static double nasa_s_R(const double *a, double T) {
-    return a[0] * log(T) + T * (a[1] + T * (a[2] / 2 + T * (a[3] / 3 + T * a[4] / 4))) + a[6];
+    return a[0] * log(T) + T * (a[1] + T * (a[2] * 0.5 + T * (a[3] * THIRD + T * a[4] * 0.25))) + a[6];
 }
 
 static char *dup_str(const char *s) {
@@ -683,7 +688,7 @@ static double nasa_T_from_e(const edl_medium *m, double e, const double *Y, doub
     if (!(T > lo && T <= hi)) T = hi < HUGE_VAL ? (lo > 0 ? 0.5 * (lo + hi) : hi) : 1.25 * lo;
     /* f = h - Rs T - e with e in the constant term (the spread of T over
      * guesses 7e-15 -> 5e-16), cp = f' = cp - Rs, g = f'' = dcp/dT */
-    const double b0 = c[5] - e, b1 = c[0] - Rs, b2 = c[1] / 2, b3 = c[2] / 3, b4 = c[3] / 4, b5 = c[4] / 5;
+    const double b0 = c[5] - e, b1 = c[0] - Rs, b2 = c[1] * 0.5, b3 = c[2] * THIRD, b4 = c[3] * 0.25, b5 = c[4] * FIFTH;
     const double g2 = 2.0 * c[2], g3 = 3.0 * c[3], g4 = 4.0 * c[4];
     for (it = 0; it < NEWTON_MAXIT; it++) {
         double f = b0 + T * (b1 + T * (b2 + T * (b3 + T * (b4 + T * b5))));
