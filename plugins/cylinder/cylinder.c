@@ -205,7 +205,8 @@ static edl_status outputs(void *self, const edl_eval *ev) {
     WX_r[EDL_SP_CO2] += b_b * f->co2;
     WX_r[EDL_SP_H2O] += b_b * f->h2o;
     WX_r[EDL_SP_HC] += b_f - b_b;
-    for (int i = 0; i < EDL_NSPECIES; i++) X_exh[i] = a_out > 0.0 ? WX_r[i] / a_out : im->X[i];
+    double inv_out = a_out > 0.0 ? 1.0 / a_out : 0.0; /* one division, not one a species */
+    for (int i = 0; i < EDL_NSPECIES; i++) X_exh[i] = a_out > 0.0 ? WX_r[i] * inv_out : im->X[i];
 
     /* Exhaust enthalpy (per rpm energy balance: a h_im + b_b h_fuel =
      * (a + b_b) h_exh + M_e pi/30 + q_block). */

@@ -31,8 +31,9 @@ edl_status vol_core_thermo(const vol_core *c, const double *x, vol_thermo *th) {
     double m = 0.0;
     for (int i = 0; i < EDL_NSPECIES; i++) m += x[i];
     if (!(m > 0.0) || !isfinite(m) || !isfinite(x[VOL_U])) return EDL_DISCARD;
-    for (int i = 0; i < EDL_NSPECIES; i++) th->X[i] = x[i] / m;
-    double u = x[VOL_U] / m;
+    double inv_m = 1.0 / m; /* one division, not one a species */
+    for (int i = 0; i < EDL_NSPECIES; i++) th->X[i] = x[i] * inv_m;
+    double u = x[VOL_U] * inv_m;
     /* T from u = h(T) - R T by the host's medium (ABI 1.2), started near the
      * volume's initial temperature; with the properties there */
     double T = c->host->gas_T_from_u(c->ctx, u, th->X, c->T_init, &th->pr);
