@@ -8,8 +8,15 @@ $(BENCH_RUN): bench/bench_run.c tests/c/alloc_count.h $(LIBEDL) $(CORE_HDR)
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS) -o $@ $< -L$(BUILD)/lib -ledl -Wl,-rpath,'$$ORIGIN/../lib' -lm
 
-bench-build: $(BENCH_RUN)
-build: $(BENCH_RUN)
+# bench_ab: two builds timed against each other in one process (docs/performance.md,
+# "Measuring"); it opens them with dlopen, so it links no libedl of its own.
+BENCH_AB := $(BUILD)/bench/bench_ab
+$(BENCH_AB): bench/bench_ab.c $(CORE_HDR)
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) -o $@ $< -ldl
+
+bench-build: $(BENCH_RUN) $(BENCH_AB)
+build: $(BENCH_RUN) $(BENCH_AB)
 
 # make bench-quick: 3 repetitions, 20 s fixed-step windows, a shorter scaling series.
 .PHONY: bench-quick
