@@ -54,8 +54,10 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 # against rtol 1e-8 on the bench's cases 0.63 % (0.24 % at 1e-4).  The largest error is
 # one steep event's timing and jumps with the tolerance: 0.88 % at 3e-4 and 1.02 % at
 # 4e-4 on a truck variant, so 3e-4 (17 % less CPU) would leave too little of the 1 %
-# (docs/performance.md, session 12).
-FAST = ["--rtol", "2e-4", "--atol", "2e-4", "--error-norm", "max", "--max-order", "2"]
+# (docs/performance.md, session 12).  The options live in bench/fast_options, which
+# mk/pgo.mk's training set reads too.
+with open(os.path.join(ROOT, "bench", "fast_options")) as _f:
+    FAST = _f.read().split()
 PACED_WINDOW = 10.0  # s of real time a repetition of a paced case takes
 
 

@@ -19,13 +19,15 @@ PGO ?= 1
 PGO_GEN   := $(BUILD)/pgo-gen
 PGO_STAMP := $(BUILD)/pgo.stamp
 PGO_DEPS  := $(CORE_SRC) $(CORE_HDR) $(wildcard plugins/*/*.c plugins/*/*.h) bench/bench_run.c \
-             tests/c/alloc_count.h mk/pgo.mk
+             tests/c/alloc_count.h mk/pgo.mk bench/fast_options
 # The training set, what the product spends its time on: CVODE at the bench's
 # fast setting (the truck's first 600 s of WHTC, we2011's steps), the truck's
 # fixed step with the matrix on the worker thread (10 s), and CVODE at the
-# default tolerance (50 s).  MODEL|CYCLE|options, '+' for a blank.
+# default tolerance (50 s).  MODEL|CYCLE|options, '+' for a blank; the fast
+# setting is bench/run.py's, from bench/fast_options.
 PGO_TRUCK := data/engines/truck13l/truck13l_eecu.yaml|data/cycles/whtc_truck13l.csv
-PGO_FAST  := --rtol+2e-4+--atol+2e-4+--error-norm+max+--max-order+2
+PGO_SPACE := $(subst ,, )
+PGO_FAST  := $(subst $(PGO_SPACE),+,$(strip $(shell cat bench/fast_options)))
 PGO_RUNS  := $(PGO_TRUCK)|$(PGO_FAST)+--t-end+600 \
              data/engines/we2011/we2011.yaml|data/cycles/we2011_steps.csv|$(PGO_FAST) \
              $(PGO_TRUCK)|--fixed-step+1e-3+--jac-async-steps+32+--t-end+10 \
