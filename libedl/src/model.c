@@ -552,6 +552,10 @@ const char *edl_model_get_string(const edl_model *m, const char *path) {
 
 int edl_model_ninputs(const edl_model *m) { return m->ninputs; }
 const char *edl_model_input_name(const edl_model *m, int i) { return m->inputs[i].name; }
+int edl_model_find_input(const edl_model *m, const char *name) {
+    for (int i = 0; i < m->ninputs; i++) if (strcmp(m->inputs[i].name, name) == 0) return i;
+    return -1;
+}
 int edl_model_input_default(const edl_model *m, int i, double *v) {
     if (m->inputs[i].has_def) *v = m->inputs[i].def;
     return m->inputs[i].has_def;

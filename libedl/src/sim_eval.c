@@ -454,15 +454,24 @@ const double *edl_sim_outputs(edl_sim *s) {
     return s->out_val;
 }
 
+int edl_sim_set_input_at(edl_sim *s, int i, double v) {
+    if (i < 0 || i >= s->m->ninputs) {
+        edl_logf(s->log, EDL_LOG_ERROR, "model '%s': input index %d out of range (%d inputs)", s->m->name, i,
+                 s->m->ninputs);
+        return -1;
+    }
+    s->in_col[i] = -1;
+    s->in_val[i] = v;
+    return 0;
+}
+
 int edl_sim_set_input(edl_sim *s, const char *name, double v) {
-    for (int i = 0; i < s->m->ninputs; i++)
-        if (strcmp(s->m->inputs[i].name, name) == 0) {
-            s->in_col[i] = -1;
-            s->in_val[i] = v;
-            return 0;
-        }
-    edl_logf(s->log, EDL_LOG_ERROR, "model '%s' has no input '%s'", s->m->name, name);
-    return -1;
+    int i = edl_model_find_input(s->m, name);
+    if (i < 0) {
+        edl_logf(s->log, EDL_LOG_ERROR, "model '%s' has no input '%s'", s->m->name, name);
+        return -1;
+    }
+    return edl_sim_set_input_at(s, i, v);
 }
 
 int edl_sim_bind_cycle(edl_sim *s, const edl_csv *c) {

@@ -17,7 +17,12 @@
  * No step passes a row unseen: a single triangle of u_lin (0, 1, 0 at 100,
  * 101, 102 s) in 200 s of u = 0, where CVODE's steps grow without bound
  * and the end looks like the start, integrates to its area 1 (a step from
- * 0 to 200 s saw u = 0 at both ends and kept 0). */
+ * 0 to 200 s saw u = 0 at both ends and kept 0).
+ * Inputs set directly, by index (edl_sim_set_input_at) or by name, leave
+ * the cycle for good and are held: 1 s at u_lin = 4 adds exactly 4 to its
+ * integral (the cycle's ramp from 1 to 3 would add 2), while u_hold still
+ * follows the cycle; indices out of range and unknown names are refused,
+ * logged, and change nothing. */
 #include "check.h"
 #include "sim_registry.h"
 #include "edl/csv.h"
@@ -138,6 +143,33 @@ static void no_row_passed_unseen(edl_model *m, edl_log *log) {
     edl_csv_free(c);
 }
 
+static void set_directly(edl_model *m, edl_csv *c, edl_log *log) {
+    int i_lin = edl_model_find_input(m, "u_lin"), i_hold = edl_model_find_input(m, "u_hold");
+    CHECK(i_lin >= 0 && i_hold >= 0 && i_lin != i_hold && edl_model_find_input(m, "u") == -1,
+          "find_input: u_lin %d, u_hold %d, u (none) %d", i_lin, i_hold, edl_model_find_input(m, "u"));
+    edl_sim *s = start(m, c, T0, 1e-10, 0.0, log);
+    CHECK(s != NULL, "set directly: starts");
+    if (!s || i_lin < 0 || i_hold < 0) { edl_sim_free(s); return; }
+    CHECK(edl_sim_set_input_at(s, i_lin, 4.0) == 0, "set_input_at(u_lin, 4)");
+    CHECK(edl_sim_advance(s, T0 + 1.0) == 0, "set directly: first second");
+    const double *y = edl_sim_outputs(s);
+    CHECK_REL(y[1], 4.0, 1e-9, 1.0); /* held at 4, not the cycle's 1 -> 3 (2) */
+    CHECK_REL(y[0], 1.0, 1e-9, 1.0); /* u_hold from the cycle */
+    int errors = log->nerrors;
+    CHECK(edl_sim_set_input_at(s, -1, 9.0) == -1 && edl_sim_set_input_at(s, edl_model_ninputs(m), 9.0) == -1 &&
+              edl_sim_set_input(s, "u", 9.0) == -1 && log->nerrors == errors + 3,
+          "index -1, index %d and name 'u' refused, each logged", edl_model_ninputs(m));
+    CHECK(edl_sim_set_input(s, "u_hold", 0.5) == 0, "set_input(u_hold, 0.5)");
+    CHECK(edl_sim_get_input(s, i_lin) == 4.0 && edl_sim_get_input(s, i_hold) == 0.5,
+          "get_input: %g, %g (expected 4, 0.5: the refused calls changed nothing)", edl_sim_get_input(s, i_lin),
+          edl_sim_get_input(s, i_hold));
+    CHECK(edl_sim_advance(s, T0 + 2.0) == 0, "set directly: second second");
+    y = edl_sim_outputs(s);
+    CHECK_REL(y[1], 8.0, 1e-9, 1.0);
+    CHECK_REL(y[0], 1.5, 1e-9, 1.0); /* 0.5 from the set, not the cycle's 3 */
+    edl_sim_free(s);
+}
+
 int main(void) {
     edl_log log = SIM_TEST_LOG;
     edl_registry *reg = sim_test_registry(&log, 0);
@@ -152,6 +184,7 @@ int main(void) {
         run(m, c, &log, 1e-3, "fixed step 1 ms");
         no_row_passed_unseen(m, &log);
         rows_are_not_stops(m, &log);
+        set_directly(m, c, &log);
     }
     edl_csv_free(c);
     edl_model_free(m);

@@ -262,6 +262,19 @@ def test_step_wise_cosimulation_matches_a_run(blowdown):
         sim.step(0.1, {"u_area": float("nan")})
 
 
+def test_inputs_are_set_by_their_index():
+    # set_inputs passes each value by the input's index (edl_sim_set_input_at): every
+    # value must reach the input of its own name, whatever the order they come in
+    m = edl.Model(WE2011)
+    assert len(m.inputs) >= 3
+    sim = m.simulate(init="given")
+    vals = {n: 10.0 + k for k, n in enumerate(reversed(m.inputs))}
+    sim.set_inputs(vals)
+    assert sim.get_inputs() == vals
+    sim.set_inputs({m.inputs[0]: -1.0})
+    assert sim.get_inputs() == dict(vals, **{m.inputs[0]: -1.0})
+
+
 def test_fixed_step_jacobian_refresh_option(blowdown):
     m = edl.Model(blowdown)
     cyc = {"time": [0.0, 1.0], "u_area": [0.6, 0.6]}

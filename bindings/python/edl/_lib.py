@@ -206,6 +206,7 @@ _PROTOS = {
     "edl_sim_time": (c_double, [_P]),
     "edl_sim_bind_cycle": (c_int, [_P, _P]),
     "edl_sim_set_input": (c_int, [_P, c_char_p, c_double]),
+    "edl_sim_set_input_at": (c_int, [_P, c_int, c_double]),
     "edl_sim_get_input": (c_double, [_P, c_int]),
     "edl_sim_initialize": (c_int, [_P, c_double]),
     "edl_sim_load_states": (c_int, [_P, c_char_p]),

@@ -428,12 +428,13 @@ class Simulation:
         self._check()
         vals = dict(inputs or {}, **kw)
         for k, v in vals.items():
-            if k not in self._in_index:
+            i = self._in_index.get(k)
+            if i is None:
                 raise KeyError(f"model '{self.model.name}' has no input '{k}' (inputs: {self.inputs})")
             v = float(v)
             if not math.isfinite(v):
                 raise ValueError(f"input '{k}' = {v} is not finite")
-            lib.edl_sim_set_input(self._h, b(k), v)
+            lib.edl_sim_set_input_at(self._h, i, v)
 
     def get_inputs(self):
         self._check()

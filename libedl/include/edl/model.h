@@ -51,6 +51,8 @@ const char *edl_model_get_string(const edl_model *m, const char *path);
 /* Model inputs (matched to cycle CSV columns by name). */
 int edl_model_ninputs(const edl_model *m);
 const char *edl_model_input_name(const edl_model *m, int i);
+/* Index of the input called name (for edl_sim_set_input_at), -1 if none. */
+int edl_model_find_input(const edl_model *m, const char *name);
 /* 1 and *value when the input has a default, 0 when it must be given. */
 int edl_model_input_default(const edl_model *m, int i, double *value);
 /* 1 and [*lo, *hi] when the model file gives the input a valid range (e.g. the

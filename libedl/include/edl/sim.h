@@ -128,9 +128,17 @@ double edl_sim_time(const edl_sim *s);
 
 /* Inputs: either a cycle (columns matched by name, checked: missing
  * column, non-increasing time — logged FILE:LINE) or values set directly
- * (held until set again).  0 ok, -1 error. */
+ * (held until set again; a value set detaches that input from the cycle).
+ * 0 ok, -1 error (logged: no such input).  The value is in the input's own
+ * unit (the model file's, e.g. rpm, %) and is not range-checked here.
+ * set_input_at takes the index i in [0, edl_model_ninputs) of
+ * edl_model_input_name's order (edl_model_find_input gives it): the form
+ * for loops that set inputs every step (HIL, as FMI's value references),
+ * with no name look-up.  get_input returns input i's value as last set or
+ * taken from the cycle. */
 int edl_sim_bind_cycle(edl_sim *s, const edl_csv *cycle);
 int edl_sim_set_input(edl_sim *s, const char *name, double value);
+int edl_sim_set_input_at(edl_sim *s, int i, double value);
 double edl_sim_get_input(const edl_sim *s, int i);
 
 /* Initialise at time t0 per the options' init mode.  For EDL_INIT_STEADY a
