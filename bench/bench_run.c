@@ -8,7 +8,9 @@
  * Variable step: edl_sim_run with a row callback that copies the outputs into
  * memory allocated before the run (no I/O in the timed part).
  * Fixed step: edl_sim_advance one step H at a time, each step timed with
- * CLOCK_MONOTONIC into a preallocated array (percentiles in the JSON);
+ * CLOCK_MONOTONIC into a preallocated array (percentiles in the JSON), and
+ * with the thread's CPU clock read outside that interval (its time includes
+ * about one read of that clock, a system call);
  * outputs every dt_out between steps, outside the step times.  --pace: each
  * step starts at its real time (a hard real-time loop polling the clock).
  * --steps-out: every step's times (wall, thread CPU, and their minima over
@@ -123,9 +125,12 @@ static int run_fixed(edl_sim *s, double h, double t1, double dt_out, rows *r, do
         if (pace && k >= 1) {
             while (wall() < due) {}
         }
-        double a = wall(), ac = clk(CLOCK_THREAD_CPUTIME_ID);
+        /* the wall clock (vDSO, 40 ns) innermost: the thread CPU clock is a
+         * system call (1.2 us on this project's KVM machines), which inside
+         * the wall interval added 1.9-2.2 us to every step's time */
+        double ac = clk(CLOCK_THREAD_CPUTIME_ID), a = wall();
         rc = edl_sim_advance(s, target);
-        double bc = clk(CLOCK_THREAD_CPUTIME_ID), b = wall();
+        double b = wall(), bc = clk(CLOCK_THREAD_CPUTIME_ID);
         if (pace) {
             due = (k >= 1 ? due : a) + h;
             if (k >= 1 && b > due) overruns++;
