@@ -262,6 +262,19 @@ def test_step_wise_cosimulation_matches_a_run(blowdown):
         sim.step(0.1, {"u_area": float("nan")})
 
 
+def test_output_units_are_those_of_their_targets(tmp_path):
+    # an output may name a component output, a state or a component input; its unit is the
+    # one that component's descriptor gives that symbol
+    path = tmp_path / "units.yaml"
+    path.write_text(BLOWDOWN.replace("  T_a: a.T\n", "  T_a: a.T\n  U_a: a.U\n  area: o.u\n"))
+    m = edl.Model(path)
+    units = m.output_units
+    assert list(units) == m.outputs == ["p_a", "p_b", "T_a", "U_a", "area"]
+    assert (units["p_a"], units["p_b"], units["T_a"], units["U_a"]) == ("Pa", "Pa", "K", "J")
+    o = m.component_descriptor("o")
+    assert units["area"] == next(x["unit"] for x in o["inputs"] if x["symbol"] == "u")
+
+
 def test_inputs_are_set_by_their_index():
     # set_inputs passes each value by the input's index (edl_sim_set_input_at): every
     # value must reach the input of its own name, whatever the order they come in

@@ -183,6 +183,7 @@ _PROTOS = {
     "edl_model_input_default": (c_int, [_P, c_int, POINTER(c_double)]),
     "edl_model_noutputs": (c_int, [_P]),
     "edl_model_output_name": (c_char_p, [_P, c_int]),
+    "edl_model_output_unit": (c_char_p, [_P, c_int]),
     "edl_model_find_output": (c_int, [_P, c_char_p]),
     "edl_model_set_initial": (c_int, [_P, c_char_p, c_double]),
     # csv.h

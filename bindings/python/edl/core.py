@@ -187,6 +187,12 @@ class Model:
     def outputs(self):
         return [s(lib.edl_model_output_name(self._h, i)) for i in range(lib.edl_model_noutputs(self._h))]
 
+    @property
+    def output_units(self):
+        """{output: unit} as the target's component descriptor gives it (e.g. "Pa", "rpm")."""
+        return {s(lib.edl_model_output_name(self._h, i)): s(lib.edl_model_output_unit(self._h, i))
+                for i in range(lib.edl_model_noutputs(self._h))}
+
     # parameters
     def parameters(self, component=None):
         """{"component.symbol": value} of every parameter (REAL as float, STRING as str)."""
