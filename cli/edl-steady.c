@@ -58,7 +58,7 @@ int main(int argc, char **argv) {
     rc = 0;
     for (int r = 0; r < edl_csv_nrows(pts) && !tool_stop; r++) {
         for (int i = 0; i < ni; i++)
-            if (col[i] >= 0) edl_sim_set_input(s, edl_model_input_name(m, i), edl_csv_value(pts, r, col[i]));
+            if (col[i] >= 0) edl_sim_set_input_at(s, i, edl_csv_value(pts, r, col[i]));
         if (edl_sim_initialize(s, 0.0)) {
             fprintf(stderr, "edl-steady: %s:%d: no steady state at this point\n", pts_path, edl_csv_line(pts, r));
             rc = 3;
