@@ -163,6 +163,7 @@ struct edl_sim {
     edl_sim_stats st;
     edl_sim_stats st_cv0;    /* CVODE's counters before its last restart at a held input's jump */
     long fd_rhs;
+    double warm_eval_s;       /* edl_sim_wait_until: running mean of a warm evaluation's wall time [s] */
     double fd_rel;   /* FD Jacobian increment relative to max(|x_j|, nominal_j) (sim_eval.c) */
     unsigned char *acc;       /* 1 for EDL_STATE_ACCUMULATOR states */
     double *x_held;           /* accumulators' values during the steady-state solve */

@@ -152,6 +152,22 @@ int edl_sim_load_states(edl_sim *s, const char *path);
  * then stays at the last good time. */
 int edl_sim_advance(edl_sim *s, double t);
 
+/* Real time: wait until CLOCK_MONOTONIC reaches deadline [s, as
+ * clock_gettime(CLOCK_MONOTONIC) gives it], polling the clock on the
+ * calling thread as a hard real-time loop on a core of its own waits for
+ * its next tick (no sleep: a woken thread starts tens to hundreds of us
+ * late).  warm != 0: meanwhile the right-hand side is evaluated over and
+ * over at the current time, state and inputs, into scratch memory, while
+ * the deadline is more than three such evaluations away (100 us before the
+ * first one); the step after the wait then finds the model's code and data
+ * as the last step left them, not gone cold (docs/performance.md).
+ * Nothing the simulation computes or counts changes: results, statistics
+ * and the last failure's record are those of a run without the wait.  No
+ * allocation.  Returns at or after the deadline (at once if it has passed)
+ * with the number of warm evaluations; an evaluation that fails ends the
+ * warming, not the wait.  The simulation's thread only, between steps. */
+int edl_sim_wait_until(edl_sim *s, double deadline, int warm);
+
 /* Run the bound cycle from its first to its last time (or t_end > 0),
  * writing outputs every dt_out to the writer (may be NULL); rows are
  * written as they are produced so a failed or interrupted run keeps them.
