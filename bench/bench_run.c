@@ -3,7 +3,8 @@
  *
  *   bench_run MODEL --cycle IN.csv [--rtol R] [--atol A] [--error-norm rms|max] [--max-order Q]
  *             [--fixed-step H] [--jac-refresh-steps R] [--jac-async-steps L] [--max-step H] [--dt-out S] [--t-end T] [--init-given]
- *             [--warm-start T] [--reps N] [--pace] [--out OUT.csv] [--json FILE] [--steps-out STEPS.csv]
+ *             [--warm-start T] [--reps N] [--pace [--pace-poll]] [--out OUT.csv] [--json FILE]
+ *             [--steps-out STEPS.csv]
  *
  * Variable step: edl_sim_run with a row callback that copies the outputs into
  * memory allocated before the run (no I/O in the timed part).
@@ -12,7 +13,9 @@
  * with the thread's CPU clock read outside that interval (its time includes
  * about one read of that clock, a system call);
  * outputs every dt_out between steps, outside the step times.  --pace: each
- * step starts at its real time (a hard real-time loop polling the clock).
+ * step starts at its real time, waited for by edl_sim_wait_until with the
+ * model kept warm, as a hard real-time loop built on EDL waits for its tick;
+ * --pace-poll: by polling the clock alone.
  * --steps-out: every step's times (wall, thread CPU, and their minima over
  * --reps) in a CSV, to see which steps make the tail.
  *
@@ -91,7 +94,7 @@ static double pct(const double *sorted, long n, double p) {
 static void usage(void) {
     fprintf(stderr, "usage: bench_run MODEL --cycle IN.csv [--rtol R] [--atol A] [--error-norm rms|max] [--max-order Q]\n"
                     "                 [--fixed-step H] [--jac-refresh-steps R] [--jac-async-steps L] [--max-step H]\n"
-                    "                 [--dt-out S] [--t-end T] [--init-given] [--warm-start T] [--reps N] [--pace]\n"
+                    "                 [--dt-out S] [--t-end T] [--init-given] [--warm-start T] [--reps N] [--pace [--pace-poll]]\n"
                     "                 [--out OUT.csv] [--json FILE] [--steps-out STEPS.csv]\n");
 }
 
@@ -99,10 +102,11 @@ static void usage(void) {
  * through edl_sim_advance; step times into tw/tc (wall, thread CPU), rows
  * every dt_out.  Returns the solver status; *nsteps, *allocs set. */
 /* --pace: each step starts at its real time (t0 + k H after the first),
- * waited for by polling the clock as a hard real-time loop on a core of its
- * own would; steps that end after the next one is due are overruns. */
-static int pace;
-static long overruns;
+ * waited for on this thread as a hard real-time loop on a core of its own
+ * would (edl_sim_wait_until: warm, or polling alone with --pace-poll);
+ * steps that end after the next one is due are overruns. */
+static int pace, pace_poll;
+static long overruns, warm_evals;
 
 static int run_fixed(edl_sim *s, double h, double t1, double dt_out, rows *r, double *tw, double *tc, long *nsteps,
                      long *allocs) {
@@ -122,9 +126,7 @@ static int run_fixed(edl_sim *s, double h, double t1, double dt_out, rows *r, do
         if (target > t1) target = t1;
         /* the first step sets the solver up (allocates): outside the count and the times */
         if (k == 1) { alloc_armed = 1; alloc_count = 0; }
-        if (pace && k >= 1) {
-            while (wall() < due) {}
-        }
+        if (pace && k >= 1) warm_evals += edl_sim_wait_until(s, due, !pace_poll);
         /* the wall clock (vDSO, 40 ns) innermost: the thread CPU clock is a
          * system call (1.2 us on this project's KVM machines), which inside
          * the wall interval added 1.9-2.2 us to every step's time */
@@ -184,6 +186,7 @@ int main(int argc, char **argv) {
         else if (!strcmp(a, "--warm-start") && has) warm = atof(argv[++i]);
         else if (!strcmp(a, "--reps") && has) reps = atoi(argv[++i]);
         else if (!strcmp(a, "--pace")) pace = 1;
+        else if (!strcmp(a, "--pace-poll")) pace_poll = 1;
         else if (!strcmp(a, "--init-given")) o.init = EDL_INIT_GIVEN;
         else if (a[0] != '-' && !model_path) model_path = a;
         else { usage(); return 2; }
@@ -341,8 +344,10 @@ int main(int argc, char **argv) {
             st.steps, st.rhs_evals, st.jac_evals, st.lin_setups, st.klu_factorizations, st.err_test_fails,
             st.nonlin_conv_fails, st.discards, st.fixed_retries, st.async_waits, st.dense_inversions);
     fprintf(j, " \"allocs_run\": %ld, \"allocs_in_steps\": %ld, \"reps_in_process\": %d, "
-               "\"identical_in_process\": %d, \"warm_start\": %g, \"paced\": %d, \"overruns\": %ld,\n",
-            allocs_run, allocs_in_steps, reps, identical_in_process, warm, pace, overruns);
+               "\"identical_in_process\": %d, \"warm_start\": %g, \"paced\": %d, \"pace_wait\": \"%s\", "
+               "\"warm_evals\": %ld, \"overruns\": %ld,\n",
+            allocs_run, allocs_in_steps, reps, identical_in_process, warm, pace,
+            !pace ? "none" : pace_poll ? "poll" : "warm", warm_evals, overruns);
     const char *names[4] = {"step_us", "step_cpu_us", "step_us_min", "step_cpu_us_min"};
     double *arrs[4] = {step_t, step_c, min_t, min_c};
     for (int which = 0; which < 4 && nsteps > 0; which++) {

@@ -19,8 +19,11 @@ Cases
                            (--jac-async-steps 32), steps back to back: the step's own cost
                            (async_waits: hand-overs at which the worker was late)
   <engine>_fixed_1ms_async4_paced  every 4 steps, each step started at its real time
-                           (--pace: the hard real-time loop) over PACED_WINDOW s; also run
-                           once back to back, which must give the same output byte for byte
+                           (--pace: the hard real-time loop, waiting in edl_sim_wait_until
+                           with the model kept warm) over PACED_WINDOW s; also run once back
+                           to back, which must give the same output byte for byte
+  <engine>_fixed_1ms_async4_paced_poll  the same, waiting by polling the clock alone
+                           (--pace-poll): what the warm wait buys on this machine
   <engine>_reference       rtol = atol = 1e-8, run once (cached while its inputs are unchanged): the reference
   scaling_<family>_N       generated networks of N branches (see scaling_model)
 
@@ -548,6 +551,8 @@ def main():
                 k += 1
             popts += ["--warm-start", "%g" % (t0 + warm), "--t-end", "%g" % (t0 + warm + PACED_WINDOW)]
             cases.append((e["name"] + "_fixed_1ms_async4_paced", popts + ["--jac-async-steps", "4", "--pace"], 2))
+            cases.append((e["name"] + "_fixed_1ms_async4_paced_poll",
+                          popts + ["--jac-async-steps", "4", "--pace", "--pace-poll"], 2))
         if "engines" in only and e.get("only") is None:
             lcp = linear_cp_variant(e["model"], work)
             if lcp:
@@ -559,7 +564,7 @@ def main():
             if "--pace" in opts and r.get("status", 0) == 0:
                 # the same steps back to back: the worker's timing differs, the output must not
                 out, js = os.path.join(work, name + ".unpaced.csv"), os.path.join(work, name + ".unpaced.json")
-                u = run_once(exe, model, e["cycle"], [o for o in opts if o != "--pace"] + ["--reps", "1"], out, js)
+                u = run_once(exe, model, e["cycle"], [o for o in opts if o not in ("--pace", "--pace-poll")] + ["--reps", "1"], out, js)
                 with open(r["_out"], "rb") as a_, open(out, "rb") as b_:
                     r["identical_unpaced"] = u.get("status", 0) == 0 and a_.read() == b_.read()
             if r.get("status", 0) == 0 and ref and ref.get("status", 0) == 0:
