@@ -262,6 +262,32 @@ def test_step_wise_cosimulation_matches_a_run(blowdown):
         sim.step(0.1, {"u_area": float("nan")})
 
 
+def test_a_real_time_loop_waits_warm_without_changing_the_run(blowdown):
+    """Simulation.wait_until (edl_sim_wait_until) on time.monotonic()'s clock: back no earlier
+    than the deadline, the model evaluated meanwhile if warm (not if polling), and the fixed
+    steps' states and statistics those of the same steps without waits, bit for bit."""
+    import time
+    m = edl.Model(blowdown)
+    runs = []
+    for wait in (None, True, False):
+        sim = m.simulate(init="given", fixed_step=1e-3, jac_async_steps=4)
+        sim.initialize({"u_area": 0.6})
+        states, warm, early = [], 0, 0
+        for k in range(1, 101):
+            sim.advance(k * 1e-3)
+            states.append(np.array(sim.states))
+            if wait is not None:
+                due = time.monotonic() + 3e-4
+                warm += sim.wait_until(due, warm=wait)
+                early += time.monotonic() < due
+        st = {k: v for k, v in sim.stats.items() if k not in ("async_waits", "wall_time_s")}
+        runs.append((np.array(states), st, warm, early))
+    (x0, st0, _, _), (x1, st1, w1, e1), (x2, st2, w2, e2) = runs
+    assert w1 > 0 and w2 == 0 and e1 == e2 == 0
+    assert np.array_equal(x0, x1) and np.array_equal(x0, x2)
+    assert st0 == st1 == st2
+
+
 def test_output_units_are_those_of_their_targets(tmp_path):
     # an output may name a component output, a state or a component input; its unit is the
     # one that component's descriptor gives that symbol

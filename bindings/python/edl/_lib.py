@@ -212,6 +212,7 @@ _PROTOS = {
     "edl_sim_initialize": (c_int, [_P, c_double]),
     "edl_sim_load_states": (c_int, [_P, c_char_p]),
     "edl_sim_advance": (c_int, [_P, c_double]),
+    "edl_sim_wait_until": (c_int, [_P, c_double, c_int]),
     "edl_sim_run": (c_int, [_P, c_double, c_double, ROW_FN, c_void_p, POINTER(c_int)]),
     "edl_sim_rhs": (c_int, [_P, c_double, POINTER(c_double), POINTER(c_double)]),
     "edl_sim_ncolors": (c_int, [_P]),

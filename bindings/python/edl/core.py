@@ -481,6 +481,15 @@ class Simulation:
         if rc != 0:
             raise EdlError(f"simulation of '{self.model.name}' failed at t = {self.time:.6g} s", errs)
 
+    def wait_until(self, deadline, warm=True):
+        """Wait on this thread until time.monotonic() reaches `deadline` [s] (CLOCK_MONOTONIC),
+        as a real-time loop waits for its next tick: polling, with the model's right-hand side
+        evaluated over and over at the current state meanwhile if `warm`, so that the next
+        step does not start cold (edl_sim_wait_until).  Changes no result or statistic.
+        The GIL is released while waiting.  Returns the number of warm evaluations."""
+        self._check()
+        return lib.edl_sim_wait_until(self._h, float(deadline), 1 if warm else 0)
+
     def step(self, dt, inputs=None, **kw):
         """Hold `inputs` (dict, or keywords) for dt seconds; returns the outputs at the new
         time as {name: value}.  The first call initialises with these inputs if needed."""
