@@ -180,7 +180,8 @@ def median_case(name, exe, model, cycle, opts, reps, work, note=None):
     res["real_time_factor"] = res["sim_time_s"] / res["wall_time_s"] if res["wall_time_s"] > 0 else None
     res["real_time_factor_cpu"] = res["sim_time_s"] / res["cpu_time_s"] if res["cpu_time_s"] > 0 else None
     for k in ("steps", "rhs_evals", "jac_evals", "lin_setups", "klu_factorizations", "err_test_fails",
-              "nonlin_conv_fails", "allocs_run", "allocs_in_steps", "fixed_retries", "async_waits", "overruns", "dense_inversions"):
+              "nonlin_conv_fails", "allocs_run", "allocs_in_steps", "fixed_retries", "async_waits", "overruns", "dense_inversions",
+              "pace_wait", "warm_evals"):
         if k in r0:
             res[k] = r0[k]
     # peak memory: the program's own high-water mark (VmHWM); ru_maxrss of the child
