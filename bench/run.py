@@ -8,7 +8,7 @@ of it to BUILD/bench/results.json.
 
 Cases
   <engine>_cvode_default   CVODE BDF + KLU at the library default rtol = atol = 1e-6
-  <engine>_cvode_fast      rtol = atol = 1e-4 with the max error norm (every state within its
+  <engine>_cvode_fast      rtol = atol = 2e-4 with the max error norm (every state within its
                            own tolerance) and BDF order <= 2 (edl-run --error-norm max
                            --max-order 2): the fast setting
   <engine>_fixed_1ms       the fixed-step ROS2 mode, H = 1 ms (twice: bit-identity)
