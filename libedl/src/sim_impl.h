@@ -2,12 +2,21 @@
 #ifndef EDL_SIM_IMPL_H
 #define EDL_SIM_IMPL_H
 
+#include <time.h>
 #include <sundials/sundials_context.h>
 #include <nvector/nvector_serial.h>
 #include <sunmatrix/sunmatrix_sparse.h>
 #include <sunlinsol/sunlinsol_klu.h>
 #include "edl/sim.h"
 #include "model_impl.h"
+
+/* CLOCK_MONOTONIC in seconds (the vDSO: tens of ns): run times, the
+ * worker's polling budget, edl_sim_wait_until's deadline. */
+static inline double edl__now_s(void) {
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
 
 #define EDL_SLOT 256 /* bytes of one port buffer, >= sizeof(edl_gas_state) */
 

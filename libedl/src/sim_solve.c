@@ -6,19 +6,12 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
 #include <cvode/cvode.h>
 #include <kinsol/kinsol.h>
 #include "sim_impl.h"
-
-static double now_s(void) {
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 /* The component holding state i (the last one whose offset is <= i: the
  * offsets are the running sum of the state counts, sim_build.c), and the
@@ -864,9 +857,9 @@ static int integrate(edl_sim *s, double t_end, out_ctl *oc, volatile int *stop_f
 
 int edl_sim_advance(edl_sim *s, double t) {
     if (!(t > s->t)) return 0;
-    double w0 = now_s();
+    double w0 = edl__now_s();
     int rc = integrate(s, t, NULL, NULL);
-    s->st.wall_time_s += now_s() - w0;
+    s->st.wall_time_s += edl__now_s() - w0;
     s->st.sim_time_s = s->t;
     return rc;
 }
@@ -880,7 +873,7 @@ int edl_sim_run(edl_sim *s, double dt_out, double t_end, edl_row_fn row, void *u
     }
     if (dt_out <= 0) dt_out = 0.1;
     out_ctl oc = {dt_out, t0, row, user, s->m->noutputs};
-    double w0 = now_s();
+    double w0 = edl__now_s();
     int rc = 0;
     if (edl__start(s)) return -1;
     N_Vector tmp = N_VClone(s->yv);
@@ -888,7 +881,7 @@ int edl_sim_run(edl_sim *s, double dt_out, double t_end, edl_row_fn row, void *u
     N_VDestroy(tmp);
     if (!rc && stop_flag && *stop_flag) rc = 1;
     if (!rc && s->t < t_end - 1e-12 * (fabs(t_end) + 1)) rc = integrate(s, t_end, &oc, stop_flag);
-    s->st.wall_time_s += now_s() - w0;
+    s->st.wall_time_s += edl__now_s() - w0;
     s->st.sim_time_s = s->t - t0;
     return rc;
 }

@@ -9,14 +9,7 @@
  * the machine lets go cold while a core only polls (caches, predictors, the
  * memory system's power states), the step that follows finds it as the
  * previous step left it. */
-#include <time.h>
 #include "sim_impl.h"
-
-static double mono_s(void) {
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 /* A warm evaluation starts only while the deadline is more than
  * WARM_MARGIN times the evaluations' running mean away (the first one
@@ -26,7 +19,7 @@ static double mono_s(void) {
 
 int edl_sim_wait_until(edl_sim *s, double deadline, int warm) {
     int count = 0;
-    double now = mono_s();
+    double now = edl__now_s();
     if (warm) {
         /* nothing of the simulation's record changes: not its counters,
          * not a failure a warm evaluation would record */
@@ -41,13 +34,13 @@ int edl_sim_wait_until(edl_sim *s, double deadline, int warm) {
             /* tmp2 is scratch within a call (output rows); f(t, x) at the
              * inputs in force is what the next step evaluates first */
             if (edl__rhs(s, s->t, s->x, s->tmp2)) break;
-            now = mono_s();
+            now = edl__now_s();
             s->warm_eval_s = s->warm_eval_s > 0.0 ? 0.9 * s->warm_eval_s + 0.1 * (now - a) : now - a;
             count++;
         }
         s->st = st;
         s->fail_comp = fc; s->fail_state = fs; s->fail_negative = fn; s->fail_t = ft; s->fail_status = fst;
     }
-    while (now < deadline) now = mono_s();
+    while (now < deadline) now = edl__now_s();
     return count;
 }

@@ -20,7 +20,6 @@
 #include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 #include "sim_impl.h"
 
 #define SPIN_STEPS 2.0   /* the worker polls for up to 2 L H after a job */
@@ -54,20 +53,14 @@ struct edl__worker {
     double spin_s;             /* the worker's polling time after a job */
 };
 
-static double now_s(void) {
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return ts.tv_sec + 1e-9 * ts.tv_nsec;
-}
-
 /* Poll until *seq differs from (want_diff) or equals (!want_diff) v, or
  * quit, for up to budget seconds; 1 if it did. */
 static int poll_for(const long *seq, long v, int want_diff, const int *quit, double budget) {
-    double t0 = now_s();
+    double t0 = edl__now_s();
     for (unsigned k = 1;; k++) {
         long q = __atomic_load_n(seq, __ATOMIC_ACQUIRE);
         if ((q != v) == want_diff || __atomic_load_n(quit, __ATOMIC_ACQUIRE)) return 1;
-        if (k % 64 == 0 && now_s() - t0 > budget) return 0;
+        if (k % 64 == 0 && edl__now_s() - t0 > budget) return 0;
     }
 }
 
