@@ -585,8 +585,11 @@ def main():
             for n in ns:
                 mp = os.path.join(sdir, "%s_%d.yaml" % (fam, n))
                 scaling_model(fam, n, mp)
+                # runs of 3-120 ms, so 2 reps - 1 of them: with a median of 3 the
+                # manifold's exponent read 0.78-1.23 over six readings on the shared
+                # machine, with 9 1.05-1.14 over seven (docs/performance.md, session 18)
                 r = median_case("scaling_%s_%d" % (fam, n), exe, mp, cyc, ["--rtol", "1e-6", "--atol", "1e-6"],
-                                max(1, reps // 2 + 1), work)
+                                2 * reps - 1, work)
                 r["family"], r["branches"] = fam, n
                 emit(r)
         summary = {}
