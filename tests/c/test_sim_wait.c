@@ -22,6 +22,7 @@ static double mono_s(void) {
 }
 
 typedef struct {
+    int n;          /* states */
     double *x;      /* the states after every advance, nadv x n */
     edl_sim_stats st;
     long warm;      /* warm evaluations in all waits */
@@ -37,7 +38,7 @@ static run_rec run(const edl_model *m, edl_log *log, edl_sim_options o, int nadv
     o.init = EDL_INIT_GIVEN;
     edl_sim *s = edl_sim_create(m, &o, log);
     r.ok = s && edl_sim_initialize(s, 0.0) == 0;
-    int n = r.ok ? edl_sim_nstates(s) : 0;
+    int n = r.n = r.ok ? edl_sim_nstates(s) : 0;
     r.x = calloc((size_t)nadv * (n ? n : 1), sizeof(double));
     for (int k = 1; r.ok && k <= nadv; k++) {
         r.ok = edl_sim_advance(s, k * dt) == 0;
@@ -74,9 +75,7 @@ static int same_stats(const edl_sim_stats *a, const edl_sim_stats *b) {
 
 static void check_case(const char *what, const edl_model *m, edl_log *log, edl_sim_options o, int nadv, double dt) {
     run_rec plain = run(m, log, o, nadv, dt, 0), warm = run(m, log, o, nadv, dt, 1), poll = run(m, log, o, nadv, dt, 2);
-    edl_sim *probe = edl_sim_create(m, &o, log);
-    int n = probe ? edl_sim_nstates(probe) : 0;
-    edl_sim_free(probe);
+    int n = plain.n;
     size_t bytes = (size_t)nadv * n * sizeof(double);
     printf("%s: %d advances, %ld RHS; warm evaluations %ld (polling %ld); allocations in the waits %ld\n", what, nadv,
            plain.st.rhs_evals, warm.warm, poll.warm, warm.allocs);
