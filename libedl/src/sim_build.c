@@ -668,7 +668,7 @@ edl_sim *edl_sim_create(const edl_model *m, const edl_sim_options *o, edl_log *l
     s->inst = calloc(s->nc + 1, sizeof(edl_instance));
     s->xoff = calloc(s->nc + 1, sizeof(int));
     s->nx = calloc(s->nc + 1, sizeof(int));
-    s->fail_comp = s->fail_state = -1;
+    s->fail.comp = s->fail.state = -1;
     s->hold_pin = s->hold_row = s->jump_from = -1;
     edges reads = {0};
     uint64_t *sout = NULL, *dep = NULL;

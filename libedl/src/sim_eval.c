@@ -50,11 +50,7 @@ void edl__inputs_at(edl_sim *s, double t) {
 }
 
 static void record_fail(edl_sim *s, int comp, int state, double t, edl_status st) {
-    s->fail_negative = 0;
-    s->fail_comp = comp;
-    s->fail_state = state;
-    s->fail_t = t;
-    s->fail_status = st;
+    s->fail = (sim_failure){comp, state, t, st, 0};
 }
 
 static void sum_node(sim_node *sn) {
@@ -416,15 +412,15 @@ int edl_sim_jacobian_dense(edl_sim *s, double t, const double *x, int colored, d
 }
 
 void edl__fail_message(edl_sim *s, const char *what) {
-    if (s->fail_comp >= 0) {
-        const char *cname = s->m->comps[s->fail_comp].name;
-        if (s->fail_state >= 0)
-            edl_logf(s->log, EDL_LOG_ERROR, "t = %.6g s: %s; component '%s', state '%s' (%s)", s->fail_t, what,
-                     cname, s->inst[s->fail_comp].d->states[s->fail_state].symbol,
-                     s->fail_negative ? "driven below zero" : s->fail_status == EDL_ERROR ? "not finite" : "largest error");
+    if (s->fail.comp >= 0) {
+        const char *cname = s->m->comps[s->fail.comp].name;
+        if (s->fail.state >= 0)
+            edl_logf(s->log, EDL_LOG_ERROR, "t = %.6g s: %s; component '%s', state '%s' (%s)", s->fail.t, what,
+                     cname, s->inst[s->fail.comp].d->states[s->fail.state].symbol,
+                     s->fail.negative ? "driven below zero" : s->fail.status == EDL_ERROR ? "not finite" : "largest error");
         else
-            edl_logf(s->log, EDL_LOG_ERROR, "t = %.6g s: %s; component '%s' returned %s", s->fail_t, what, cname,
-                     s->fail_status == EDL_DISCARD ? "DISCARD" : s->fail_status == EDL_FATAL ? "FATAL" : "ERROR");
+            edl_logf(s->log, EDL_LOG_ERROR, "t = %.6g s: %s; component '%s' returned %s", s->fail.t, what, cname,
+                     s->fail.status == EDL_DISCARD ? "DISCARD" : s->fail.status == EDL_FATAL ? "FATAL" : "ERROR");
     } else
         edl_logf(s->log, EDL_LOG_ERROR, "t = %.6g s: %s", s->t, what);
 }

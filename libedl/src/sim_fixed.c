@@ -189,11 +189,7 @@ static int fixed_attempt(edl_sim *s, double h, int how) {
         if (isfinite(xs[i]) && !(posv[i] != 0.0 && xs[i] < 0)) continue;
         int c = 0;
         edl__is_positive(s, i, &c); /* the component, for the message */
-        s->fail_comp = c;
-        s->fail_state = i - s->xoff[c];
-        s->fail_t = s->t + h;
-        s->fail_status = EDL_ERROR;
-        s->fail_negative = isfinite(xs[i]);
+        s->fail = (sim_failure){c, i - s->xoff[c], s->t + h, EDL_ERROR, isfinite(xs[i])};
         return -1;
     }
     return 0;

@@ -37,6 +37,16 @@ typedef struct {
     eval_cycle *cy;         /* cyclic groups (passes > 1) only, else NULL */
 } eval_group;
 
+/* Where and when the last failure happened: the component (-1: none) and
+ * its state (-1: the component's own status, not a state), the time, the
+ * status, and whether the state went below zero (else non-finite). */
+typedef struct {
+    int comp, state;
+    double t;
+    edl_status status;
+    int negative;
+} sim_failure;
+
 /* What one evaluation of a component reads, in one place (sim_eval.c's
  * hot path): copies of inst[c], xoff[c], ports[c], u[c], y[c] and usrc[c],
  * set once the system is wired and never changed after. */
@@ -167,8 +177,7 @@ struct edl_sim {
     edl__dense_inv *minv, *minv_back;     /* the front and back matrix's inverse in dense_inv (dense_solve.c); NULL: KLU */
     edl__dense_ws *dense;     /* dense mode: LAPACK's workspace (also in the worker's simulation) */
     /* failure attribution */
-    int fail_comp, fail_state; double fail_t; edl_status fail_status;
-    int fail_negative;        /* the failing state went below zero (else non-finite) */
+    sim_failure fail;         /* the last failure's record (edl__fail_message) */
     edl_sim_stats st;
     edl_sim_stats st_cv0;    /* CVODE's counters before its last restart at a held input's jump */
     long fd_rhs;

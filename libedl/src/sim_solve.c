@@ -551,25 +551,25 @@ static void blame_constraint(edl_sim *s, double horizon) {
         int c;
         if (!edl__is_positive(s, i, &c) || !(s->tmp1[i] < 0)) continue;
         double t0 = s->x[i] / -s->tmp1[i];
-        if (t0 < best) { best = t0; s->fail_comp = c; s->fail_state = i - s->xoff[c]; }
+        if (t0 < best) { best = t0; s->fail.comp = c; s->fail.state = i - s->xoff[c]; }
     }
-    s->fail_t = s->t;
-    s->fail_negative = s->fail_comp >= 0;
+    s->fail.t = s->t;
+    s->fail.negative = s->fail.comp >= 0;
 }
 
 /* Largest weighted local error: the state the solver struggled with. */
 static void blame_state(edl_sim *s) {
-    if (s->fail_comp >= 0 || !s->cvode) return;
+    if (s->fail.comp >= 0 || !s->cvode) return;
     N_Vector ele = N_VClone(s->yv), ewt = N_VClone(s->yv);
     if (CVodeGetEstLocalErrors(s->cvode, ele) == 0 && CVodeGetErrWeights(s->cvode, ewt) == 0) {
         double *e = N_VGetArrayPointer(ele), *w = N_VGetArrayPointer(ewt), best = -1;
         int bi = -1;
         for (int i = 0; i < s->n; i++) if (fabs(e[i] * w[i]) > best) { best = fabs(e[i] * w[i]); bi = i; }
         for (int c = 0; c < s->nc && bi >= 0; c++)
-            if (bi >= s->xoff[c] && bi < s->xoff[c] + s->nx[c]) { s->fail_comp = c; s->fail_state = bi - s->xoff[c]; }
-        s->fail_t = s->t;
-        s->fail_status = EDL_WARNING; /* named for its error, not for a failure of its own */
-        s->fail_negative = 0;
+            if (bi >= s->xoff[c] && bi < s->xoff[c] + s->nx[c]) { s->fail.comp = c; s->fail.state = bi - s->xoff[c]; }
+        s->fail.t = s->t;
+        s->fail.status = EDL_WARNING; /* named for its error, not for a failure of its own */
+        s->fail.negative = 0;
     }
     N_VDestroy(ele);
     N_VDestroy(ewt);
@@ -819,7 +819,7 @@ static int integrate(edl_sim *s, double t_end, out_ctl *oc, volatile int *stop_f
         s->hold_row = s->hold_pin = hr;
         CVodeSetStopTime(s->cvode, stop);
         sunrealtype tret;
-        s->fail_comp = -1;
+        s->fail.comp = -1;
         int flag = CVode(s->cvode, t_end, s->yv, &tret, CV_ONE_STEP);
         if (flag < 0) {
             if (flag == CV_CONSTR_FAIL) blame_constraint(s, INFINITY);
@@ -897,11 +897,11 @@ static int kin_f(N_Vector x, N_Vector f, void *user) {
     edl_sim *s = user;
     const double *xv = N_VGetArrayPointer(x);
     double *fv = N_VGetArrayPointer(f);
-    s->fail_comp = -1;
+    s->fail.comp = -1;
     int rc = edl__rhs(s, s->t, xv, fv);
-    if (rc && s->fail_comp >= 0)
+    if (rc && s->fail.comp >= 0)
         edl_logf(s->log, EDL_LOG_DEBUG, "steady state: component '%s' refused a Newton iterate (%s)",
-                 s->m->comps[s->fail_comp].name, s->fail_state >= 0 ? s->inst[s->fail_comp].d->states[s->fail_state].symbol : "DISCARD");
+                 s->m->comps[s->fail.comp].name, s->fail.state >= 0 ? s->inst[s->fail.comp].d->states[s->fail.state].symbol : "DISCARD");
     for (int i = 0; i < s->n; i++)
         if (s->acc[i]) fv[i] = (xv[i] - s->x_held[i]) / s->nominal[i];
     return rc;

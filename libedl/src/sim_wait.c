@@ -24,9 +24,7 @@ int edl_sim_wait_until(edl_sim *s, double deadline, int warm) {
         /* nothing of the simulation's record changes: not its counters,
          * not a failure a warm evaluation would record */
         edl_sim_stats st = s->st;
-        int fc = s->fail_comp, fs = s->fail_state, fn = s->fail_negative;
-        double ft = s->fail_t;
-        edl_status fst = s->fail_status;
+        sim_failure fail = s->fail;
         for (;;) {
             double ahead = s->warm_eval_s > 0.0 ? WARM_MARGIN * s->warm_eval_s : WARM_FIRST_S;
             if (now + ahead >= deadline) break;
@@ -39,7 +37,7 @@ int edl_sim_wait_until(edl_sim *s, double deadline, int warm) {
             count++;
         }
         s->st = st;
-        s->fail_comp = fc; s->fail_state = fs; s->fail_negative = fn; s->fail_t = ft; s->fail_status = fst;
+        s->fail = fail;
     }
     while (now < deadline) now = edl__now_s();
     return count;
