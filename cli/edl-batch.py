@@ -4,6 +4,7 @@
     edl-batch MODEL --cycles A.csv B.csv ... --out-dir DIR [--jobs N] [edl-run options]
     edl-batch MODEL --design DOE.csv [--cycle C.csv] --out-dir DIR [--jobs N] [edl-run options]
     edl-batch --jobs-file JOBS.csv --out-dir DIR ...
+(edl-run takes the same command lines and hands them here.)
 
 A job is one edl-run: a model, a cycle and optionally parameter values.
   --cycles    one job per cycle, same model.
@@ -37,7 +38,9 @@ ROOT = os.path.dirname(HERE)
 
 
 def edl_run_path():
-    for cand in (os.environ.get("EDL_BUILD") and os.path.join(ROOT, os.environ["EDL_BUILD"], "bin", "edl-run"),
+    """The edl-run that started this batch (EDL_RUN), else the build tree's."""
+    for cand in (os.environ.get("EDL_RUN"),
+                 os.environ.get("EDL_BUILD") and os.path.join(ROOT, os.environ["EDL_BUILD"], "bin", "edl-run"),
                  os.path.join(ROOT, "build", "bin", "edl-run")):
         if cand and os.path.exists(cand):
             return cand

@@ -7,8 +7,15 @@
  * share of its colours each step (default 1: all of it every step).
  * --jac-async-steps L (fixed step): the step's matrix made on a worker thread
  * every L steps (edl_sim_options.jac_async_steps).
+ * Many runs:
+ *   edl-run MODEL --cycles A.csv B.csv ... --out-dir DIR [--jobs N] [options]
+ *   edl-run MODEL --design DOE.csv [--cycle C.csv] --out-dir DIR [--jobs N] [options]
+ *   edl-run --jobs-file JOBS.csv --out-dir DIR [--jobs N] [options]
+ * hand the whole command line to edl-batch beside this program: one edl-run
+ * process per job, on every local core unless --jobs N.
  * Exit: 0 ok; 1 bad input (model, cycle, options); 2 usage; 3 no steady
  * state; 4 solver failure (results so far kept); 130 interrupted. */
+#include <errno.h>
 #include <jansson.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -65,12 +72,40 @@ static int write_stats(const char *path, const edl_sim *s, const char *model, co
     return rc;
 }
 
+/* A list of runs (--cycles, --design, --jobs-file) is edl-batch's job: it
+ * starts one edl-run per job (this program, named in EDL_RUN) and gathers
+ * their summary.  Returns 0 when argv asks for none; else does not return
+ * unless edl-batch cannot be started (then 2, reported). */
+static int run_many(int argc, char **argv) {
+    int many = 0;
+    for (int i = 1; i < argc && !many; i++)
+        many = !strcmp(argv[i], "--cycles") || !strcmp(argv[i], "--design") || !strcmp(argv[i], "--jobs-file");
+    if (!many) return 0;
+    char self[4096], batch[4096 + 16];
+    ssize_t n = readlink("/proc/self/exe", self, sizeof self - 1);
+    if (n <= 0) {
+        tool_fail("edl-run", "a list of runs goes through edl-batch, but this program's path is unknown (%s)",
+                  strerror(errno));
+        return 2;
+    }
+    self[n] = '\0';
+    const char *slash = strrchr(self, '/');
+    snprintf(batch, sizeof batch, "%.*sedl-batch", (int)(slash - self + 1), self);
+    setenv("EDL_RUN", self, 1);
+    argv[0] = batch;
+    execv(batch, argv);
+    tool_fail("edl-run", "a list of runs goes through edl-batch: cannot start %s (%s)", batch, strerror(errno));
+    return 2;
+}
+
 static void usage(void) {
     fprintf(stderr,
             "usage: edl-run MODEL --cycle IN.csv --out OUT.csv [--dt-out S] [--rtol R] [--atol A]\n"
             "               [--fixed-step H] [--max-step H] [--t-end T] [--init FILE | --init-given]\n"
             "               [--error-norm rms|max] [--max-order Q] [--jac-refresh-steps R | --jac-async-steps L]\n"
-            "               [--trace-coupling auto|full] [--stats-json FILE] [--quiet]\n");
+            "               [--trace-coupling auto|full] [--stats-json FILE] [--quiet]\n"
+            "       edl-run MODEL --cycles A.csv B.csv ... | --design DOE.csv [--cycle C.csv] --out-dir DIR\n"
+            "               [--jobs N] [options]   (many runs on all local cores: edl-batch)\n");
 }
 
 int main(int argc, char **argv) {
@@ -80,6 +115,8 @@ int main(int argc, char **argv) {
     int quiet = 0;
     edl_sim_options o;
     edl_sim_options_default(&o);
+    int many = run_many(argc, argv);
+    if (many) return many;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         int has = i + 1 < argc;
