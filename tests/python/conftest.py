@@ -10,6 +10,24 @@ BUILD = ROOT / os.environ.get("EDL_BUILD", "build")
 BIN = BUILD / "bin"
 
 
+# Two vessels blowing down through an orifice: the small model the tool and
+# binding tests share.
+BLOWDOWN = """
+components:
+  a: {plugin: edl.volume, V: 0.01, p_init: 5.0e5, T_init: 300}
+  b: {plugin: edl.volume, V: 0.02, p_init: 1.0e5, T_init: 300}
+  o: {plugin: edl.orifice, A: 1.0e-5, Cd: 0.8}
+connections:
+  - [a.port, o.a]
+  - [o.b, b.port]
+inputs:
+  u_area: o.u
+outputs:
+  p_a: a.p
+  p_b: b.p
+"""
+
+
 def run_tool(tool, *args, env=None, timeout=600, check=False):
     """Run build/bin/TOOL with args; returns CompletedProcess (text)."""
     e = dict(os.environ)

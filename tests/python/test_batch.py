@@ -7,22 +7,7 @@ model's given states (--init-given): its steady state is the equalised one."""
 import csv
 import os
 
-from conftest import run_tool
-
-BLOWDOWN = """
-components:
-  a: {plugin: edl.volume, V: 0.01, p_init: 5.0e5, T_init: 300}
-  b: {plugin: edl.volume, V: 0.02, p_init: 1.0e5, T_init: 300}
-  o: {plugin: edl.orifice, A: 1.0e-5, Cd: 0.8}
-connections:
-  - [a.port, o.a]
-  - [o.b, b.port]
-inputs:
-  u_area: o.u
-outputs:
-  p_a: a.p
-  p_b: b.p
-"""
+from conftest import BLOWDOWN, run_tool
 
 
 def p_a_at(path, t):

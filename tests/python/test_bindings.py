@@ -14,26 +14,13 @@ import numpy as np
 import pandas as pd
 import pytest
 
+import conftest
 from conftest import BUILD, ROOT, run_tool
 
 import edl
 from edl import _lib
 
-BLOWDOWN = """
-components:
-  a: {plugin: edl.volume, V: 0.01, p_init: 5.0e5, T_init: 300}
-  b: {plugin: edl.volume, V: 0.02, p_init: 1.0e5, T_init: 300}
-  o: {plugin: edl.orifice, A: 1.0e-5, Cd: 0.8}
-connections:
-  - [a.port, o.a]
-  - [o.b, b.port]
-inputs:
-  u_area: o.u
-outputs:
-  p_a: a.p
-  p_b: b.p
-  T_a: a.T
-"""
+BLOWDOWN = conftest.BLOWDOWN + "  T_a: a.T\n"
 WE2011 = ROOT / "data" / "engines" / "we2011" / "we2011.yaml"
 
 
