@@ -88,11 +88,14 @@ $(BUILD)/bin/%: cli/%.c $(CLI_COMMON) $(wildcard cli/*.h) $(LIBEDL)
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS) -Icli -o $@ $< $(CLI_COMMON) -L$(BUILD)/lib -ledl $(RPATH) -lnlopt -ljansson $(TOOL_LIBS) -lm
 
+# The Python tools' wrappers find the tree from where they are: the path
+# from BUILD/bin to it, relative (BUILD may be anywhere, e.g. /tmp/b).
+ROOT_FROM_BIN = $(shell realpath -m --relative-to=$(abspath $(BUILD))/bin $(CURDIR))
 $(BUILD)/bin/%: cli/%.py
 	@mkdir -p $(@D)
 	@{ echo '#!/usr/bin/env bash'; \
 	   echo 'here="$$(cd "$$(dirname "$${BASH_SOURCE[0]}")" && pwd)"'; \
-	   echo 'exec "$$here/../../$(VENV)/bin/python" "$$here/../../cli/$*.py" "$$@"'; } > $@
+	   echo 'exec "$$here/$(ROOT_FROM_BIN)/$(VENV)/bin/python" "$$here/$(ROOT_FROM_BIN)/cli/$*.py" "$$@"'; } > $@
 	@chmod +x $@
 
 # The Python package is importable from .venv without environment variables.
