@@ -90,7 +90,7 @@ $(BUILD)/bin/%: cli/%.c $(CLI_COMMON) $(wildcard cli/*.h) $(LIBEDL)
 
 # The Python tools' wrappers find the tree from where they are: the path
 # from BUILD/bin to it, relative (BUILD may be anywhere, e.g. /tmp/b).
-ROOT_FROM_BIN = $(shell realpath -m --relative-to=$(abspath $(BUILD))/bin $(CURDIR))
+ROOT_FROM_BIN := $(shell realpath -m --relative-to=$(abspath $(BUILD))/bin $(CURDIR))
 $(BUILD)/bin/%: cli/%.py
 	@mkdir -p $(@D)
 	@{ echo '#!/usr/bin/env bash'; \

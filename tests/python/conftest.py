@@ -1,4 +1,6 @@
-"""Shared fixtures: paths of the build tree and a runner for the tools."""
+"""Shared fixtures: paths of the build tree, a runner for the tools, a small
+model and a reader of result CSVs."""
+import csv
 import os
 import subprocess
 from pathlib import Path
@@ -27,6 +29,13 @@ outputs:
   p_b: b.p
 """
 
+
+
+def read_rows(path):
+    """A result CSV of edl-run: its header and its rows as numbers."""
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    return rows[0], [[float(v) for v in r] for r in rows[1:]]
 
 def run_tool(tool, *args, env=None, timeout=600, check=False):
     """Run build/bin/TOOL with args; returns CompletedProcess (text)."""

@@ -7,20 +7,14 @@ model's given states (--init-given): its steady state is the equalised one."""
 import csv
 import os
 
-from conftest import BLOWDOWN, run_tool
+from conftest import BLOWDOWN, read_rows, run_tool
 
 
 def p_a_at(path, t):
     """p_a at the output row at time t (the blowdown still under way at 0.2 s;
     by 2 s both vessels sit at the common 233 kPa)."""
-    head, data = rows(path)
+    head, data = read_rows(path)
     return next(r[head.index("p_a")] for r in data if abs(r[0] - t) < 1e-9)
-
-
-def rows(path):
-    with open(path, newline="") as f:
-        r = [row for row in csv.reader(f) if row and not row[0].startswith("#")]
-    return r[0], [[float(v) for v in row] for row in r[1:]]
 
 
 def summary(out_dir):

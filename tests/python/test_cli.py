@@ -1,6 +1,5 @@
 """edl-run and edl-inspect: bad input gets one clear message and a non-zero
 exit, a failed run keeps its results, plugins are found and documented."""
-import csv
 import json
 import math
 import re
@@ -9,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import BLOWDOWN, BUILD, ROOT, run_tool
+from conftest import BLOWDOWN, BUILD, ROOT, read_rows, run_tool
 
 FAULT = """
 components:
@@ -22,12 +21,6 @@ outputs:
 def write(path, text):
     path.write_text(text)
     return path
-
-
-def read_rows(path):
-    with open(path, newline="") as f:
-        rows = list(csv.reader(f))
-    return rows[0], [[float(v) for v in r] for r in rows[1:]]
 
 
 def test_inspect_lists_parameters_with_units():
